@@ -1,0 +1,45 @@
+//! The one error type of the core. Each variant carries what the caller needs
+//! to say what went wrong, where, and what to do; the Python bindings map
+//! each variant onto its own exception class.
+
+/// Everything that can go wrong in the core.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A sample is NaN or infinite. `index` is the sample's position
+    /// (0-based) in the series handed to the kernel.
+    #[error(
+        "sample {index} is {value}: Allan analysis needs finite samples; \
+         drop or interpolate non-finite samples first"
+    )]
+    NonFinite {
+        /// 0-based position of the first non-finite sample.
+        index: usize,
+        /// The offending value (NaN, inf or -inf).
+        value: f64,
+    },
+    /// The series is too short for the analysis asked of it.
+    #[error(
+        "{samples} samples are too few: {what} needs at least {needed}; \
+         record longer or ask for shorter taus"
+    )]
+    TooShort {
+        /// Samples given.
+        samples: usize,
+        /// Samples needed.
+        needed: usize,
+        /// What needed them.
+        what: String,
+    },
+    /// A parameter is outside its domain (a rate <= 0, an averaging factor of
+    /// zero, an unknown name). The message says which and what is allowed.
+    #[error("{0}")]
+    InvalidParameter(String),
+    /// An error in one channel of multi-channel data.
+    #[error("channel {channel}: {source}")]
+    InChannel {
+        /// 0-based channel (column) index.
+        channel: usize,
+        /// What went wrong there.
+        source: Box<Error>,
+    },
+}

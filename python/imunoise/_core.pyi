@@ -1,0 +1,30 @@
+"""Stubs of the compiled module ``imunoise._core`` (crates/imunoise-py)."""
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+def allan(
+    data: npt.NDArray[np.float64],
+    factors: list[int],
+    kind: str,
+    input: str,  # noqa: A002
+    rate: float,
+    alpha: int | None = None,
+    edf: bool = True,
+) -> list[
+    tuple[
+        npt.NDArray[np.uint64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.uint64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.int64],
+        npt.NDArray[np.float64],
+    ]
+]: ...
+def tau_factors(grid: str, n_phase: int, per_decade: int = 10) -> list[int]: ...
+def edf_greenhall(
+    alpha: int, d: int, m: int, n_phase: int, overlapping: bool, modified: bool
+) -> float | None: ...
+def allan_kinds() -> list[str]: ...

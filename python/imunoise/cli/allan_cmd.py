@@ -1,0 +1,168 @@
+"""``imunoise allan``: the Allan deviation of a log, with confidence intervals.
+
+Without a file it analyses the built-in simulated gyro of the study (Hu
+2019: 0.5 h at 100 Hz, ARW 1.426 deg/sqrt(h), bias instability 16.726 deg/h).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from imunoise import simulate
+from imunoise.allan import KINDS, AllanResult, allan
+from imunoise.errors import InputError, InvalidParameterError
+from imunoise.report.files import write_json
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``allan`` on the sub-command parser ``sub``."""
+    p = sub.add_parser(
+        "allan",
+        help="Allan deviation of a log (or of the built-in simulated gyro)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "file",
+        nargs="?",
+        help=".npy or numeric text (CSV/whitespace) file, one column per channel; "
+        "omit for the built-in simulated gyro",
+    )
+    p.add_argument("--rate", type=float, help="sample rate in Hz (needed with FILE)")
+    p.add_argument("--column", type=int, action="append", help="column(s) to use, 0-based")
+    p.add_argument("--unit", default=None, help="unit of the samples, for labels (e.g. deg/s)")
+    p.add_argument("--kind", default="overlapping", choices=KINDS)
+    p.add_argument("--taus", default="log", help="octave, decade, log, all, or comma-separated s")
+    p.add_argument("--input", default="rate", choices=("rate", "angle"))
+    p.add_argument("--ci", type=float, default=0.683, help="confidence level (default 0.683)")
+    p.add_argument("--noise", default="auto", help="noise type for the intervals (default auto)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated gyro")
+    p.add_argument("--json", type=Path, help="also write the result as JSON here")
+    p.set_defaults(run=run)
+
+
+def _load(path: str, columns: list[int] | None) -> npt.NDArray[np.float64]:
+    """Read a .npy or numeric text file into (n,) or (n, k) float64."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: no such file")
+    try:
+        if p.suffix == ".npy":
+            a = np.load(p, mmap_mode="r", allow_pickle=False)
+        else:
+            first = p.read_text(encoding="utf-8", errors="replace").lstrip()[:4096]
+            delim = "," if "," in first.splitlines()[0] else None
+            a = np.loadtxt(p, delimiter=delim, comments="#", ndmin=1)
+    except ValueError as e:
+        raise InputError(f"{path}: not a numeric table ({e}); remove headers or text") from None
+    a = np.asarray(a, dtype=np.float64)
+    if columns:
+        if a.ndim != 2 or max(columns) >= a.shape[1]:
+            raise InputError(
+                f"{path}: column {max(columns)} asked for, file has "
+                f"{1 if a.ndim == 1 else a.shape[1]} column(s)"
+            )
+        a = a[:, columns]
+    return a
+
+
+def _taus(text: str) -> str | list[float]:
+    if text in ("octave", "decade", "log", "all"):
+        return text
+    try:
+        return [float(t) for t in text.split(",")]
+    except ValueError:
+        raise InvalidParameterError(
+            f"--taus {text!r}: give octave, decade, log, all, or seconds like 0.1,1,10"
+        ) from None
+
+
+def _noise(text: str) -> int | str | None:
+    if text == "auto":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        return text
+
+
+_DEV_NAMES = {
+    "standard": "ADEV",
+    "overlapping": "OADEV",
+    "modified": "MDEV",
+    "time": "TDEV",
+    "hadamard": "HDEV",
+    "overlapping_hadamard": "OHDEV",
+    "total": "TOTDEV",
+}
+
+
+def _fmt(v: float) -> str:
+    return f"{v:11.4e}" if math.isfinite(v) else f"{'-':>11}"
+
+
+def _table(name: str, r: AllanResult, unit: str) -> str:
+    dev = _DEV_NAMES[r.kind]
+    u = f"{unit}*s" if r.kind == "time" else unit
+    interval = "no confidence interval" if r.ci is None else f"{r.ci:g} confidence interval"
+    head = (
+        f"{name}: {dev} ({r.kind}), {r.input} input at {r.rate:g} Hz, {interval}",
+        (
+            f"{'tau [s]':>11} {'m':>9} {'n':>10} {dev + ' [' + u + ']':>16} "
+            f"{'low':>11} {'high':>11} {'edf':>9} {'alpha':>5}"
+        ),
+    )
+    rows = (
+        f"{r.tau[i]:11.4g} {r.m[i]:9d} {r.n[i]:10d} {r.adev[i]:16.6e} "
+        f"{_fmt(r.ci_low[i])} {_fmt(r.ci_high[i])} {r.edf[i]:9.1f} {r.alpha[i]:5d}"
+        for i in range(len(r))
+    )
+    return "\n".join((*head, *rows))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute and print the Allan deviation; write JSON when asked."""
+    if args.file is None:
+        rate = 100.0 if args.rate is None else args.rate
+        data: npt.NDArray[np.float64] = simulate.study_gyro(seed=args.seed)
+        unit = args.unit or "deg/s"
+        names = ["simulated gyro (ARW 1.426 deg/sqrt(h), B 16.726 deg/h, 0.5 h at 100 Hz)"]
+        if rate != 100.0:
+            raise InvalidParameterError("the simulated gyro is sampled at 100 Hz; drop --rate")
+    else:
+        if args.rate is None:
+            raise InvalidParameterError(f"{args.file}: give the sample rate with --rate HZ")
+        rate = args.rate
+        data = _load(args.file, args.column)
+        unit = args.unit or "input unit"
+        cols = args.column or list(range(1 if data.ndim == 1 else data.shape[1]))
+        names = [f"{args.file} column {c}" for c in cols]
+    out = allan(
+        data,
+        rate,
+        kind=args.kind,
+        taus=_taus(args.taus),
+        input=args.input,
+        ci=args.ci,
+        noise=_noise(args.noise),
+    )
+    results = [out] if isinstance(out, AllanResult) else list(out)
+    print("\n\n".join(_table(n, r, unit) for n, r in zip(names, results, strict=True)))
+    if args.json:
+        write_json(
+            args.json,
+            {
+                "unit": unit,
+                "channels": {n: r.to_dict() for n, r in zip(names, results, strict=True)},
+            },
+        )
+        print(f"\nwrote {args.json}")
+    return 0

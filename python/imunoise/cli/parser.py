@@ -1,0 +1,25 @@
+"""The argument parser: one sub-command per module under ``imunoise.cli``."""
+
+from __future__ import annotations
+
+import argparse
+
+from imunoise import __version__
+from imunoise.cli import allan_cmd
+
+__all__ = ["build_parser"]
+
+COMMANDS = (allan_cmd,)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``imunoise`` parser with every command registered."""
+    parser = argparse.ArgumentParser(
+        prog="imunoise",
+        description="Characterise and reduce MEMS gyro and accelerometer random errors.",
+    )
+    parser.add_argument("--version", action="version", version=f"imunoise {__version__}")
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser

@@ -1,0 +1,50 @@
+"""The exceptions imunoise raises.
+
+Every error is an :class:`ImunoiseError`; errors caused by the input (bad
+data, bad parameters) are also :class:`ValueError`, so ``except ValueError``
+keeps working for callers that do not know imunoise. Each message says what
+was wrong, where (channel, sample index, file) and what to do. The Rust core
+raises the same classes.
+
+>>> import numpy as np, imunoise
+>>> try:
+...     imunoise.allan(np.array([0.0, np.nan, 1.0, 2.0]), rate=100.0)
+... except imunoise.NonFiniteError as e:
+...     print(e)
+sample 1 is NaN: Allan analysis needs finite samples; drop or interpolate non-finite samples first
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ImunoiseError",
+    "InputError",
+    "InvalidParameterError",
+    "NonFiniteError",
+    "ShapeError",
+    "TooShortError",
+]
+
+
+class ImunoiseError(Exception):
+    """Base class of every error imunoise raises on purpose."""
+
+
+class InputError(ImunoiseError, ValueError):
+    """The data or the parameters given cannot be used as they are."""
+
+
+class NonFiniteError(InputError):
+    """A sample is NaN or infinite (the message names channel and index)."""
+
+
+class TooShortError(InputError):
+    """The record is too short for what was asked of it."""
+
+
+class InvalidParameterError(InputError):
+    """A parameter is outside its domain (rate <= 0, unknown name, ...)."""
+
+
+class ShapeError(InputError):
+    """An array has the wrong number of dimensions or the wrong length."""

@@ -1,0 +1,1 @@
+"""Output: tables for the terminal, JSON files, (later) plots and reports."""
