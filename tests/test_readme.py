@@ -35,7 +35,8 @@ def test_python_tour_runs() -> None:
 
 
 @pytest.mark.parametrize(
-    "name", ["imunoise", "imunoise.allan", "imunoise.errors", "imunoise.simulate"]
+    "name",
+    ["imunoise", "imunoise.allan", "imunoise.errors", "imunoise.simulate", "imunoise.statespace"],
 )
 def test_docstring_examples(name: str) -> None:
     module = importlib.import_module(name)

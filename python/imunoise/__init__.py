@@ -5,6 +5,7 @@ The public API:
 * :func:`allan` and :class:`AllanResult`: the Allan family of deviations,
   with confidence intervals, computed in the Rust core.
 * :mod:`imunoise.simulate`: synthetic gyros with known noise terms.
+* :class:`StateSpace`: the linear Gaussian model the filters take.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -27,6 +28,7 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.statespace import StateSpace
 
 __all__ = [
     "KINDS",
@@ -37,6 +39,7 @@ __all__ = [
     "InvalidParameterError",
     "NonFiniteError",
     "ShapeError",
+    "StateSpace",
     "TooShortError",
     "__version__",
     "allan",
