@@ -4,20 +4,19 @@ The public API:
 
 * :func:`allan` and :class:`AllanResult`: the Allan family of deviations,
   with confidence intervals, computed in the Rust core.
-* :mod:`imunoise.simulate`: synthetic gyros with known noise terms.
+* :func:`simulate`: synthetic sensors with known noise terms (Rust core).
 * :class:`StateSpace`: the linear Gaussian model the filters take.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
 >>> import imunoise
->>> r = imunoise.allan(imunoise.simulate.gyro(100.0, 100.0, arw=0.01, seed=0), 100.0)
+>>> r = imunoise.allan(imunoise.simulate(100.0, 100.0, arw=0.01, seed=0), 100.0)
 >>> r.kind, float(r.tau[0]), r.adev.shape == r.tau.shape
 ('overlapping', 0.01, True)
 """
 
 from __future__ import annotations
 
-from imunoise import simulate
 from imunoise._core import __version__
 from imunoise.allan import KINDS, NOISE_TYPES, AllanResult, allan
 from imunoise.errors import (
@@ -28,6 +27,8 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.noise import NoiseModel, NoiseTerm, identify
+from imunoise.simulate import simulate, study_gyro
 from imunoise.statespace import StateSpace
 
 __all__ = [
@@ -37,11 +38,15 @@ __all__ = [
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
+    "NoiseModel",
+    "NoiseTerm",
     "NonFiniteError",
     "ShapeError",
     "StateSpace",
     "TooShortError",
     "__version__",
     "allan",
+    "identify",
     "simulate",
+    "study_gyro",
 ]

@@ -28,3 +28,19 @@ def edf_greenhall(
     alpha: int, d: int, m: int, n_phase: int, overlapping: bool, modified: bool
 ) -> float | None: ...
 def allan_kinds() -> list[str]: ...
+def simulate(
+    rate: float,
+    samples: int,
+    seed: int,
+    channels: int = 1,
+    bias: float = 0.0,
+    white: float = 0.0,
+    flicker: float = 0.0,
+    flicker_band: tuple[float, float] | None = None,
+    random_walk: float = 0.0,
+    quantization: float = 0.0,
+    ramp: float = 0.0,
+    ar: list[float] = ...,
+    ar_sigma: float = 0.0,
+    gauss_markov: tuple[float, float] | None = None,
+) -> npt.NDArray[np.float64]: ...

@@ -28,6 +28,7 @@
 
 pub mod allan;
 pub mod error;
+pub mod simulate;
 pub mod sum;
 
 pub use error::Error;

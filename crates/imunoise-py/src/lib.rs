@@ -7,6 +7,7 @@
 use imunoise_core::allan::{
     self as core_allan, grid::Grid, Input, Kind, NoiseChoice, Options, Point,
 };
+use imunoise_core::simulate::Spec;
 use imunoise_core::Error;
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
@@ -140,6 +141,55 @@ fn edf_greenhall(
     core_allan::edf::greenhall(alpha, d, m, n_phase, overlapping, modified)
 }
 
+/// Simulated channels as an `(samples, channels)` array (see
+/// `imunoise_core::simulate::Spec` for the terms and their units).
+#[pyfunction]
+#[pyo3(signature = (rate, samples, seed, channels=1, bias=0.0, white=0.0, flicker=0.0,
+                    flicker_band=None, random_walk=0.0, quantization=0.0, ramp=0.0,
+                    ar=Vec::new(), ar_sigma=0.0, gauss_markov=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate(
+    py: Python<'_>,
+    rate: f64,
+    samples: usize,
+    seed: u64,
+    channels: usize,
+    bias: f64,
+    white: f64,
+    flicker: f64,
+    flicker_band: Option<(f64, f64)>,
+    random_walk: f64,
+    quantization: f64,
+    ramp: f64,
+    ar: Vec<f64>,
+    ar_sigma: f64,
+    gauss_markov: Option<(f64, f64)>,
+) -> PyResult<Bound<'_, numpy::PyArray2<f64>>> {
+    let spec = Spec {
+        rate,
+        samples,
+        bias,
+        white,
+        flicker,
+        flicker_band,
+        random_walk,
+        quantization,
+        ramp,
+        ar,
+        ar_sigma,
+        gauss_markov,
+    };
+    let cols = py
+        .detach(|| imunoise_core::simulate::generate(&spec, seed, channels))
+        .map_err(|e| to_py(&e))?;
+    let mut out = ndarray::Array2::<f64>::zeros((samples, channels));
+    for (c, col) in cols.iter().enumerate() {
+        out.column_mut(c)
+            .assign(&ndarray::ArrayView1::from(col.as_slice()));
+    }
+    Ok(out.into_pyarray(py))
+}
+
 /// Names of the Allan kinds, in documentation order.
 #[pyfunction]
 fn allan_kinds() -> Vec<&'static str> {
@@ -152,6 +202,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tau_factors, m)?)?;
     m.add_function(wrap_pyfunction!(edf_greenhall, m)?)?;
     m.add_function(wrap_pyfunction!(allan_kinds, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

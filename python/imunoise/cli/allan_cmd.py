@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from imunoise import simulate
 from imunoise.allan import KINDS, AllanResult, allan
 from imunoise.errors import InputError, InvalidParameterError
 from imunoise.report.files import write_json
+from imunoise.simulate import study_gyro
 
 __all__ = ["add_parser", "run"]
 
@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     """Compute and print the Allan deviation; write JSON when asked."""
     if args.file is None:
         rate = 100.0 if args.rate is None else args.rate
-        data: npt.NDArray[np.float64] = simulate.study_gyro(seed=args.seed)
+        data: npt.NDArray[np.float64] = study_gyro(seed=args.seed)
         unit = args.unit or "deg/s"
         names = ["simulated gyro (ARW 1.426 deg/sqrt(h), B 16.726 deg/h, 0.5 h at 100 Hz)"]
         if rate != 100.0:
