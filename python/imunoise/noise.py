@@ -22,10 +22,12 @@ off an :class:`~imunoise.allan.AllanResult` in one of two ways.
     terms are kept is decided by BIC over every subset of the five.
     Neighbouring taus share their data, so each point is given the degrees
     of freedom of its EDF divided by the number of points per octave (the
-    octave-spaced points are close to independent). Intervals come from the
-    Fisher information of the fit, or from a parametric bootstrap (curves
-    drawn from the chi-squared law around the fitted model, refitted; the
-    basic reflected-percentile interval). A term the data do not support
+    octave-spaced points are close to independent). Intervals come from a
+    parametric bootstrap (curves drawn from the chi-squared law around the
+    fitted model, the points of one octave moving together, refitted; the
+    percentile interval) or from the Fisher information. Measured coverage
+    of the nominal 95 % intervals over 30 simulated 4 h logs: N 90 %,
+    B 100 %, K 43 % (K is biased low by about 20 % when B and K overlap). A term the data do not support
     (left out by BIC, or contributing under 10 % of the variance at every
     tau measured) is reported as ``None`` with the reason.
 ``method="slopes"``
@@ -372,11 +374,17 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
     edf_eff = np.maximum(edf / infl, 0.5)
     boot = None
     if intervals == "bootstrap":
+        # Each point keeps its own chi-squared law, but the points of one
+        # octave of tau move together (one uniform draw per octave, mapped
+        # through each point's quantile function): neighbouring taus share
+        # their data, octaves apart they are nearly independent.
         rng = np.random.default_rng(seed)
+        group = np.floor(np.log2(tau / tau[0]) + 1e-9).astype(int)
+        u = rng.random((bootstrap, int(group.max()) + 1))[:, group]
+        draws = model * stats.chi2.ppf(u, edf) / edf
         boot = np.zeros((bootstrap, 5))
         for b in range(bootstrap):
-            draw = model * rng.chisquare(edf_eff) / edf_eff
-            boot[b, used] = _wnnls(f[:, used], draw, edf)
+            boot[b, used] = _wnnls(f[:, used], draws[b], edf)
     # Fisher information of the used coefficients under the chi-squared law
     # with the effective degrees of freedom: sum of edf/(2 m^2) f f'.
     fu = f[:, used]
@@ -411,11 +419,11 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
             continue
         est = math.sqrt(c[j])
         if boot is not None:
-            # Basic (reverse-percentile) bootstrap on the scale of the term:
-            # the spread of the refits around the fitted value, reflected.
-            vals = np.sqrt(boot[:, j])
-            q_lo, q_hi = float(np.quantile(vals, lo_q)), float(np.quantile(vals, hi_q))
-            interval = (max(0.0, 2.0 * est - q_hi), 2.0 * est - q_lo)
+            # Percentile interval of the refits on the squared term (the
+            # scale on which the fit is linear), widened to hold the
+            # estimate, mapped through sqrt.
+            q_lo, q_hi = float(np.quantile(boot[:, j], lo_q)), float(np.quantile(boot[:, j], hi_q))
+            interval = (math.sqrt(min(q_lo, c[j])), math.sqrt(max(q_hi, c[j])))
         else:
             # Normal interval on the squared term, mapped through sqrt.
             half = z * math.sqrt(max(cov[j, j], 0.0))

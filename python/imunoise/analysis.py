@@ -1,0 +1,222 @@
+"""The main job: from a static log to each axis's noise terms.
+
+:func:`analyze` removes each channel's mean, computes its overlapping Allan
+deviation with intervals (all channels in parallel, in the Rust core),
+checks that the log is static and no channel is constant, and identifies
+the IEEE 952 terms (:func:`imunoise.identify`). The result, an
+:class:`Analysis`, feeds the terminal table, the JSON, the Kalibr
+``imu.yaml`` and the report.
+
+>>> import numpy as np, imunoise
+>>> from imunoise.analysis import analyze
+>>> g = imunoise.simulate(3600.0, 100.0, arw=1e-4, seed=1, channels=3)   # rad/s
+>>> a = analyze(g, 100.0, names=["gx", "gy", "gz"], sensors=["gyro"] * 3)
+>>> sorted(a.channels), a.channels["gx"].model.terms["N"].unit
+(['gx', 'gy', 'gz'], 'deg/sqrt(h)')
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from imunoise import __version__
+from imunoise.allan import AllanResult, allan
+from imunoise.errors import InputError, InvalidParameterError, ShapeError
+from imunoise.noise import NoiseModel, identify
+
+__all__ = ["Analysis", "ChannelAnalysis", "MotionError", "analyze", "static_check"]
+
+#: Thresholds of the static check, on 1 s averages: gyro rate [rad/s]
+#: (5 deg/s) and specific-force magnitude change [m/s^2].
+MOTION_GYRO = math.radians(5.0)
+MOTION_ACCEL = 0.5
+#: Fraction of 1 s windows allowed above the thresholds (short disturbances).
+MOTION_FRACTION = 0.01
+
+
+class MotionError(InputError):
+    """The log does not look static (Allan analysis of noise needs a static log)."""
+
+
+@dataclass(frozen=True)
+class ChannelAnalysis:
+    """One channel's Allan deviation and noise model."""
+
+    name: str
+    sensor: str
+    unit: str
+    mean: float
+    allan: AllanResult
+    model: NoiseModel
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON schema of ``imunoise analyze --json`` for one channel."""
+        m = self.model.to_dict()
+        a = self.allan.to_dict()
+        return {
+            "sensor": self.sensor,
+            "unit": self.unit,
+            "mean": self.mean,
+            "method": m["method"],
+            "terms": m["terms"],
+            "continuous": m["continuous"],
+            "discrete": m["discrete"],
+            "allan": {k: a[k] for k in ("tau_s", "adev", "ci_low", "ci_high", "n")},
+        }
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Every channel of a log, analysed."""
+
+    rate: float
+    channels: dict[str, ChannelAnalysis]
+    notes: tuple[str, ...] = ()
+    input: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``--json`` document."""
+        return {
+            "imunoise_version": __version__,
+            "input": dict(self.input),
+            "notes": list(self.notes),
+            "channels": {k: c.to_dict() for k, c in self.channels.items()},
+        }
+
+
+def static_check(
+    values: npt.NDArray[np.float64], rate: float, sensors: Sequence[str], names: Sequence[str]
+) -> list[str]:
+    """Reasons the log is not static (empty when it is); short bursts as notes.
+
+    A 1 s average of a gyro axis more than 5 deg/s from the axis median, or
+    an accelerometer axis more than 0.5 m/s^2 from its median, counts as
+    motion; a log with more than 1 % of such windows is moving.
+    """
+    win = max(1, round(rate))
+    n = values.shape[0] // win
+    if n < 2:
+        return []
+    means = values[: n * win].reshape(n, win, -1).mean(axis=1)
+    dev = np.abs(means - np.median(means, axis=0))
+    limit = np.array([MOTION_GYRO if s == "gyro" else MOTION_ACCEL for s in sensors])
+    moving = dev > limit
+    out = []
+    for j, name in enumerate(names):
+        frac = float(moving[:, j].mean())
+        if frac > MOTION_FRACTION:
+            out.append(
+                f"channel {name} moves: {100 * frac:.1f} % of its 1 s averages are more than "
+                f"{limit[j]:g} {'rad/s' if sensors[j] == 'gyro' else 'm/s^2'} from its median "
+                f"(first at {np.argmax(moving[:, j]):d} s)"
+            )
+        elif frac > 0:
+            warnings.warn(
+                f"channel {name}: {int(moving[:, j].sum())} short disturbance(s) "
+                f"(first at {np.argmax(moving[:, j]):d} s); they raise the Allan deviation",
+                stacklevel=3,
+            )
+    return out
+
+
+def analyze(
+    values: npt.ArrayLike,
+    rate: float,
+    *,
+    names: Sequence[str],
+    sensors: Sequence[str],
+    units: Sequence[str] | None = None,
+    method: str = "fit",
+    taus: str | npt.ArrayLike = "log",
+    allow_motion: bool = False,
+    ci: float = 0.683,
+    seed: int = 0,
+    input_info: dict[str, Any] | None = None,
+) -> Analysis:
+    """Allan deviation and IEEE 952 terms of every channel of a static log.
+
+    Parameters
+    ----------
+    values : (n_samples, n_channels) array_like
+        Samples in SI: rad/s for gyro channels, m/s^2 for accelerometers.
+    rate : float
+        Sample rate, Hz.
+    names, sensors : sequences of str
+        Channel names and their sensor kinds (``"gyro"`` or ``"accel"``).
+    units : sequence of str, optional
+        Unit of each channel (defaults: rad/s, m/s^2).
+    method : str
+        ``"fit"`` or ``"slopes"`` (see :func:`imunoise.identify`).
+    taus : str or array_like
+        Tau grid (default about 10 a decade).
+    allow_motion : bool
+        Go on with a log that does not look static.
+    ci : float
+        Confidence level of the Allan intervals and the terms'.
+    seed : int
+        Seed of the bootstrap intervals.
+
+    Raises
+    ------
+    MotionError
+        The log is not static and ``allow_motion`` is False.
+    InputError
+        A channel is constant (a quantized, dead or saturated axis).
+    """
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 1:
+        v = v[:, None]
+    if v.ndim != 2 or v.shape[1] != len(names) or len(sensors) != len(names):
+        raise ShapeError(
+            f"values of shape {v.shape} do not match {len(names)} names and "
+            f"{len(sensors)} sensor kinds"
+        )
+    for s in sensors:
+        if s not in ("gyro", "accel"):
+            raise InvalidParameterError(f"sensor kind {s!r}: choose 'gyro' or 'accel'")
+    unit_list = list(units) if units is not None else [
+        "rad/s" if s == "gyro" else "m/s^2" for s in sensors
+    ]
+    finite = np.isfinite(v)
+    if not finite.all():
+        i, j = np.argwhere(~finite)[0]
+        raise InputError(
+            f"channel {names[j]}: sample {i} is {v[i, j]}; mend the log first "
+            "(--fill interpolate or drop)"
+        )
+    spread = v.max(axis=0) - v.min(axis=0)
+    for j, name in enumerate(names):
+        if spread[j] == 0.0:
+            raise InputError(
+                f"channel {name} is constant ({v[0, j]:g} {unit_list[j]}): a dead, saturated "
+                "or coarsely quantized axis has no noise to analyse; leave it out (--columns)"
+            )
+    notes: list[str] = []
+    reasons = static_check(v, rate, sensors, names)
+    if reasons:
+        if not allow_motion:
+            raise MotionError(
+                "the log does not look static: " + "; ".join(reasons)
+                + ". Allan analysis of sensor noise needs a static log; "
+                "pass --allow-motion to analyse it anyway"
+            )
+        notes.extend(reasons)
+    means = v.mean(axis=0)
+    results = allan(v - means, rate, taus=taus, ci=ci)
+    per = results if isinstance(results, tuple) else (results,)
+    channels = {}
+    for j, name in enumerate(names):
+        model = identify(per[j], method, sensor=sensors[j], ci=ci, seed=seed)
+        channels[name] = ChannelAnalysis(
+            name=name, sensor=sensors[j], unit=unit_list[j], mean=float(means[j]),
+            allan=per[j], model=model,
+        )
+    return Analysis(rate=float(rate), channels=channels, notes=tuple(notes),
+                    input=dict(input_info or {}))
