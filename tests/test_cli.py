@@ -48,9 +48,9 @@ def test_allan_on_a_file_with_columns(tmp_path: Path, capsys: pytest.CaptureFixt
                 str(f),
                 "--rate",
                 "50",
-                "--column",
+                "--columns",
                 "1",
-                "--unit",
+                "--gyro-units",
                 "rad/s",
                 "--taus",
                 "0.02,0.2",
@@ -59,7 +59,7 @@ def test_allan_on_a_file_with_columns(tmp_path: Path, capsys: pytest.CaptureFixt
         == 0
     )
     text = capsys.readouterr().out
-    assert "column 1" in text
+    assert f"{f} gy" in text  # headerless: columns 0 and 1 are gx and gy
     assert "OADEV [rad/s]" in text
     assert f.read_bytes() == before  # the input is never touched
 
@@ -68,7 +68,7 @@ def test_allan_on_a_file_with_columns(tmp_path: Path, capsys: pytest.CaptureFixt
     ("args", "message"),
     [
         (["allan", "missing.csv", "--rate", "10"], "missing.csv: no such file"),
-        (["allan", "{csv}"], "give the sample rate with --rate"),
+        (["allan", "{csv}"], "give the sample rate with rate= (--rate HZ)"),
         (["allan", "{csv}", "--rate", "-5"], "not a positive finite number"),
         (["allan", "{csv}", "--rate", "10", "--taus", "0.01"], "below the sample period"),
         (["allan", "{csv}", "--rate", "10", "--taus", "fast"], "--taus 'fast'"),
@@ -85,7 +85,10 @@ def test_errors_are_one_line(
     args = [a.format(csv=csv, nan=nan) for a in args]
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ")
+    # Guesses the reader made come first as "warning:" lines; the error is one line.
+    lines = [ln for ln in err.splitlines() if not ln.startswith("warning: ")]
+    assert len(lines) == 1
+    assert lines[0].startswith("error: ")
     assert message in err
     assert "Traceback" not in err
 

@@ -6,6 +6,8 @@ The public API:
   with confidence intervals, computed in the Rust core.
 * :mod:`imunoise.simulate`: synthetic gyros with known noise terms.
 * :class:`StateSpace`: the linear Gaussian model the filters take.
+* :func:`read` and :class:`Recording`: any IMU log (CSV, NumPy, MATLAB,
+  Parquet, ROS bags, PX4 ULog, R) as time, SI samples and a timing report.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -28,20 +30,25 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.io import read
+from imunoise.recording import Channel, Recording
 from imunoise.statespace import StateSpace
 
 __all__ = [
     "KINDS",
     "NOISE_TYPES",
     "AllanResult",
+    "Channel",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
     "NonFiniteError",
+    "Recording",
     "ShapeError",
     "StateSpace",
     "TooShortError",
     "__version__",
     "allan",
+    "read",
     "simulate",
 ]

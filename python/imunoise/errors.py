@@ -17,12 +17,19 @@ sample 1 is NaN: Allan analysis needs finite samples; drop or interpolate non-fi
 from __future__ import annotations
 
 __all__ = [
+    "CorruptFileError",
+    "GuessWarning",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
+    "MissingDataError",
     "NonFiniteError",
+    "NonUniformError",
+    "ReadError",
     "ShapeError",
+    "TimestampError",
     "TooShortError",
+    "UnsupportedFormatError",
 ]
 
 
@@ -48,3 +55,31 @@ class InvalidParameterError(InputError):
 
 class ShapeError(InputError):
     """An array has the wrong number of dimensions or the wrong length."""
+
+
+class ReadError(InputError):
+    """A log cannot be read: missing, empty, not a table of numbers (names file and place)."""
+
+
+class CorruptFileError(ReadError):
+    """A log is truncated or damaged (a bag, ULog, MAT or Parquet file that does not parse)."""
+
+
+class UnsupportedFormatError(ReadError):
+    """A file whose format imunoise does not read (the message lists those it does)."""
+
+
+class MissingDataError(ReadError):
+    """A topic, column, variable or field asked for is absent (the message lists those there)."""
+
+
+class TimestampError(ReadError):
+    """Timestamps go backwards (the message names the row and the way out)."""
+
+
+class NonUniformError(InputError):
+    """An analysis that needs uniform sampling was given gaps, repeats or jitter."""
+
+
+class GuessWarning(UserWarning):
+    """imunoise guessed something the file did not say (a unit, a time unit, channel names)."""

@@ -1,5 +1,10 @@
 """``imunoise allan``: the Allan deviation of a log, with confidence intervals.
 
+A log is read with the shared reader options (see ``imunoise info``) and
+must be uniform: gaps, repeated or backward timestamps, jitter and NaN/Inf
+samples are refused, naming the first; ``--fill interpolate`` mends them.
+Deviations are printed in the channels' SI units (rad/s, m/s^2).
+
 Without a file it analyses the built-in simulated gyro of the study (Hu
 2019: 0.5 h at 100 Hz, ARW 1.426 deg/sqrt(h), bias instability 16.726 deg/h).
 """
@@ -16,7 +21,8 @@ import numpy.typing as npt
 
 from imunoise import simulate
 from imunoise.allan import KINDS, AllanResult, allan
-from imunoise.errors import InputError, InvalidParameterError
+from imunoise.cli.reader_options import add_reader_options, read_log
+from imunoise.errors import InvalidParameterError
 from imunoise.report.files import write_json
 
 __all__ = ["add_parser", "run"]
@@ -33,12 +39,10 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "file",
         nargs="?",
-        help=".npy or numeric text (CSV/whitespace) file, one column per channel; "
+        help="the log (CSV, .npy/.npz, .mat, Parquet, ROS bag, .ulg, .rda; see imunoise info); "
         "omit for the built-in simulated gyro",
     )
-    p.add_argument("--rate", type=float, help="sample rate in Hz (needed with FILE)")
-    p.add_argument("--column", type=int, action="append", help="column(s) to use, 0-based")
-    p.add_argument("--unit", default=None, help="unit of the samples, for labels (e.g. deg/s)")
+    add_reader_options(p)
     p.add_argument("--kind", default="overlapping", choices=KINDS)
     p.add_argument("--taus", default="log", help="octave, decade, log, all, or comma-separated s")
     p.add_argument("--input", default="rate", choices=("rate", "angle"))
@@ -47,31 +51,6 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated gyro")
     p.add_argument("--json", type=Path, help="also write the result as JSON here")
     p.set_defaults(run=run)
-
-
-def _load(path: str, columns: list[int] | None) -> npt.NDArray[np.float64]:
-    """Read a .npy or numeric text file into (n,) or (n, k) float64."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        if p.suffix == ".npy":
-            a = np.load(p, mmap_mode="r", allow_pickle=False)
-        else:
-            first = p.read_text(encoding="utf-8", errors="replace").lstrip()[:4096]
-            delim = "," if "," in first.splitlines()[0] else None
-            a = np.loadtxt(p, delimiter=delim, comments="#", ndmin=1)
-    except ValueError as e:
-        raise InputError(f"{path}: not a numeric table ({e}); remove headers or text") from None
-    a = np.asarray(a, dtype=np.float64)
-    if columns:
-        if a.ndim != 2 or max(columns) >= a.shape[1]:
-            raise InputError(
-                f"{path}: column {max(columns)} asked for, file has "
-                f"{1 if a.ndim == 1 else a.shape[1]} column(s)"
-            )
-        a = a[:, columns]
-    return a
 
 
 def _taus(text: str) -> str | list[float]:
@@ -133,18 +112,17 @@ def run(args: argparse.Namespace) -> int:
     if args.file is None:
         rate = 100.0 if args.rate is None else args.rate
         data: npt.NDArray[np.float64] = simulate.study_gyro(seed=args.seed)
-        unit = args.unit or "deg/s"
+        units = ["deg/s"]
         names = ["simulated gyro (ARW 1.426 deg/sqrt(h), B 16.726 deg/h, 0.5 h at 100 Hz)"]
         if rate != 100.0:
             raise InvalidParameterError("the simulated gyro is sampled at 100 Hz; drop --rate")
     else:
-        if args.rate is None:
-            raise InvalidParameterError(f"{args.file}: give the sample rate with --rate HZ")
-        rate = args.rate
-        data = _load(args.file, args.column)
-        unit = args.unit or "input unit"
-        cols = args.column or list(range(1 if data.ndim == 1 else data.shape[1]))
-        names = [f"{args.file} column {c}" for c in cols]
+        rec = read_log(args)
+        rec.require_uniform("Allan analysis")
+        rate = rec.rate
+        data = np.asarray(rec.values)
+        units = [c.unit or "input unit" for c in rec.channels]
+        names = [f"{args.file} {c.name}" for c in rec.channels]
     out = allan(
         data,
         rate,
@@ -155,13 +133,16 @@ def run(args: argparse.Namespace) -> int:
         noise=_noise(args.noise),
     )
     results = [out] if isinstance(out, AllanResult) else list(out)
-    print("\n\n".join(_table(n, r, unit) for n, r in zip(names, results, strict=True)))
+    print("\n\n".join(_table(n, r, u) for n, r, u in zip(names, results, units, strict=True)))
     if args.json:
         write_json(
             args.json,
             {
-                "unit": unit,
-                "channels": {n: r.to_dict() for n, r in zip(names, results, strict=True)},
+                "unit": units[0] if len(set(units)) == 1 else None,
+                "channels": {
+                    n: {**r.to_dict(), "unit": u}
+                    for n, r, u in zip(names, results, units, strict=True)
+                },
             },
         )
         print(f"\nwrote {args.json}")

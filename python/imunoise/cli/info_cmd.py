@@ -1,0 +1,153 @@
+"""``imunoise info``: what an IMU log holds, like ``rosbag info`` for IMU data.
+
+Prints the format, the topics or columns of the file, the channels read
+(their unit in the file and in imunoise, mean, standard deviation, range),
+the number of samples, duration and rate, and the timing report: jitter,
+gaps, repeated and backward timestamps, NaN/Inf samples, and what --fill
+did. ``--json PATH`` also writes all of it as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from imunoise.cli.reader_options import add_reader_options, read_log
+from imunoise.report.files import write_json
+
+if TYPE_CHECKING:
+    from imunoise.recording import Recording
+
+__all__ = ["add_parser", "channel_stats", "describe", "run"]
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``info`` on the sub-command parser ``sub``."""
+    p = sub.add_parser(
+        "info",
+        help="what an IMU log holds: channels, units, samples, rate, timing",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("file", help="the log (CSV, .npy/.npz, .mat, Parquet, ROS bag, .ulg, .rda)")
+    add_reader_options(p)
+    p.add_argument("--json", type=Path, help="also write the report as JSON here")
+    p.set_defaults(run=run)
+
+
+def channel_stats(rec: Recording) -> list[dict[str, Any]]:
+    """Per channel: mean, std, min, max of the finite samples (in the channel's unit)."""
+    out = []
+    for i, c in enumerate(rec.channels):
+        v = rec.values[:, i]
+        v = v[np.isfinite(v)]
+        stats = (
+            (float(v.mean()), float(v.std()), float(v.min()), float(v.max()))
+            if v.size
+            else (math.nan,) * 4
+        )
+        d: dict[str, Any] = dict(c.to_dict())
+        d.update(
+            zip(
+                ("mean", "std", "min", "max"),
+                (s if math.isfinite(s) else None for s in stats),
+                strict=True,
+            )
+        )
+        out.append(d)
+    return out
+
+
+def _g(v: float | None) -> str:
+    return "-" if v is None else f"{v:.6g}"
+
+
+def describe(rec: Recording) -> str:
+    """The report ``imunoise info`` prints."""
+    t = rec.timing
+    lines = [f"file:      {rec.source}", f"format:    {rec.format}"]
+    meta = rec.meta
+    if "topics" in meta:
+        topics = meta["topics"]
+        lines.append(f"topic:     {meta.get('topic')}")
+        if isinstance(topics, dict):
+            lines.append("topics:")
+            lines += [
+                f"  {name:<40} {v['type']:<32} {v['messages']:>9} msgs"
+                for name, v in sorted(topics.items())
+            ]
+        else:
+            lines.append(f"topics:    {', '.join(topics)}")
+    if "columns" in meta:
+        lines.append(f"columns:   {', '.join(map(str, meta['columns']))}")
+    if "variables" in meta:
+        lines.append(
+            "variables: " + ", ".join(f"{k} {tuple(v)}" for k, v in meta["variables"].items())
+        )
+    if "object" in meta:
+        lines.append(f"object:    {meta['object']} (of {', '.join(meta['objects'])})")
+    if "time_column" in meta:
+        lines.append(f"time:      column {meta['time_column']!r}")
+    mean = f"; mean {t.mean_rate:.6g} Hz" if math.isfinite(t.mean_rate) else ""
+    lines += [
+        f"samples:   {len(rec)}",
+        f"duration:  {t.duration:.6g} s",
+        f"rate:      {t.rate:.6g} Hz nominal (from {t.rate_source}){mean}",
+        "channels:",
+        (
+            f"  {'name':<6} {'kind':<6} {'unit':<7} {'file unit':<18} {'mean':>12} {'std':>12} "
+            f"{'min':>12} {'max':>12}  source"
+        ),
+    ]
+    for d in channel_stats(rec):
+        lines.append(
+            f"  {d['name']:<6} {d['kind']:<6} {d['unit'] or '-':<7} {d['source_unit'] or '-':<18} "
+            f"{_g(d['mean']):>12} {_g(d['std']):>12} {_g(d['min']):>12} {_g(d['max']):>12}  "
+            f"{d['source']}"
+        )
+    stamps = "from the log" if t.timestamps else "none in the log: k / rate"
+    lines += [
+        f"timing:    timestamps {stamps}",
+        (
+            f"  jitter:    std {t.jitter:.3g} s, max |dt - T| {t.max_jitter:.3g} s "
+            f"({100 * t.max_jitter / t.period:.3g} % of T = {t.period:.6g} s)"
+        ),
+        f"  gaps:      {t.gaps}"
+        + (
+            f" ({t.missing_time:.6g} s missing, largest step {t.largest_gap:.6g} s, "
+            f"first after sample {t.first_gap})"
+            if t.gaps
+            else ""
+        ),
+        f"  repeats:   {t.repeats}" + (f" (first at sample {t.first_repeat})" if t.repeats else ""),
+        f"  backward:  {t.backward}"
+        + (f" (first after sample {t.first_backward})" if t.backward else ""),
+        f"  NaN/Inf:   {t.nonfinite} sample(s)"
+        + (
+            f" (first at sample {t.first_nonfinite}, channel {t.first_nonfinite_channel})"
+            if t.nonfinite
+            else ""
+        ),
+        f"  uniform:   {'yes' if t.uniform else 'no'}",
+    ]
+    lines += [f"  problem:   {p}" for p in t.problems()]
+    if t.problems():
+        lines.append("  (--fill interpolate mends these for analyses that need uniform samples)")
+    lines += [f"note:      {n}" for n in rec.notes]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read the log and print what it holds; write JSON when asked."""
+    rec = read_log(args)
+    print(describe(rec))
+    if args.json:
+        doc = rec.to_dict()
+        doc["channels"] = channel_stats(rec)
+        write_json(args.json, doc)
+        print(f"\nwrote {args.json}")
+    return 0

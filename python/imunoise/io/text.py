@@ -1,0 +1,284 @@
+r"""Delimited text logs (CSV, TSV, semicolon, whitespace), read with pyarrow's CSV reader.
+
+The layout is found from the first 64 KiB: leading lines that start with
+``#`` or ``//`` are comments; the delimiter is ``,``, tab or ``;`` if the
+first data line has one, else runs of blanks; the first line is a header
+when one of its fields is not a number, and a second non-numeric line right
+under it is read as the units of the columns (``deg/s,deg/s,...``). Every
+column is parsed as float64 by pyarrow (multi-threaded, in C++), so a
+column holding text is refused with its name and line; empty fields and
+``nan`` become NaN. A whitespace-separated file with runs of blanks or
+blanks at the line ends is squeezed to single blanks on the fly, in blocks.
+
+>>> import tempfile, pathlib, imunoise
+>>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
+>>> _ = p.write_text("time_ms,gx [deg/s],ax [g]\\n0,0.5,1\\n10,0.5,1\\n20,0.5,1\\n")
+>>> rec = imunoise.read(p)
+>>> rec.names, rec.rate, round(float(rec["gx"][0]), 6), rec["ax"][0]
+(('gx', 'ax'), 100.0, 0.008727, 9.80665)
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pacsv
+
+from imunoise.errors import ReadError
+from imunoise.io._common import Table, recognise_time
+from imunoise.units import parse_unit
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+    from pathlib import Path
+
+__all__ = ["read_table"]
+
+_SAMPLE = 65536
+_NULLS = ["", "nan", "NaN", "NAN", "NA", "N/A", "null", "NULL", "None", "-nan"]
+
+
+def _is_number(field: str) -> bool:
+    f = field.strip()
+    if f in _NULLS:
+        return True
+    try:
+        float(f)
+    except ValueError:
+        return False
+    return True
+
+
+class _Squeezed(io.RawIOBase):
+    """A binary stream of ``path`` with every run of blanks made one blank, line ends trimmed."""
+
+    _RUN = re.compile(rb"[ \t]+")
+    _EDGE = re.compile(rb" ?(\r?\n) ?")
+
+    def __init__(self, path: Path) -> None:
+        self._f = path.open("rb")
+        self._buf = b""
+        self._tail = b""
+        self._first = True
+
+    def readable(self) -> bool:
+        return True
+
+    def _more(self) -> bool:
+        block = self._f.read(1 << 22)
+        if not block:
+            if self._tail:
+                self._buf += self._squeeze(self._tail)
+                self._tail = b""
+                return True
+            return False
+        data = self._tail + block
+        cut = data.rfind(b"\n")
+        if cut < 0:
+            self._tail = data
+            return True
+        self._tail = data[cut + 1 :]
+        self._buf += self._squeeze(data[: cut + 1])
+        return True
+
+    def _squeeze(self, data: bytes) -> bytes:
+        data = self._EDGE.sub(rb"\n", self._RUN.sub(b" ", data))
+        if self._first:
+            data = data.lstrip(b" ")
+            self._first = False
+        return data[:-1] if data.endswith(b" ") else data
+
+    def readinto(self, b: Any) -> int:
+        while len(self._buf) < len(b) and self._more():
+            pass
+        k = min(len(b), len(self._buf))
+        b[:k] = self._buf[:k]
+        self._buf = self._buf[k:]
+        return k
+
+    def close(self) -> None:
+        self._f.close()
+        super().close()
+
+
+def _lines(text: str) -> Iterator[tuple[int, str]]:
+    yield from enumerate(text.splitlines())
+
+
+def _sniff(path: Path) -> dict[str, Any]:
+    with path.open("rb") as f:
+        raw = f.read(_SAMPLE)
+    if not raw.strip():
+        raise ReadError(f"{path}: empty file (no samples); give a log with samples")
+    text = raw.decode("utf-8", errors="replace")
+    if len(raw) == _SAMPLE and "\n" in text:
+        text = text[: text.rfind("\n")]  # the last line may be cut by the sample
+    skip = 0
+    lines: list[str] = []
+    for i, line in _lines(text):
+        s = line.strip()
+        if not lines and (not s or s.startswith(("#", "//"))):
+            skip = i + 1
+            continue
+        if s:
+            lines.append(line)
+        if len(lines) >= 50:
+            break
+    if not lines:
+        raise ReadError(f"{path}: only comments, no header and no samples")
+    first = lines[0]
+    delim = next((d for d in (",", "\t", ";") if d in first), " ")
+    squeeze = False
+    if delim == " ":
+        squeeze = any(re.search(r"[ \t]{2,}|\t", ln) or ln != ln.strip() for ln in lines)
+
+    def split(line: str) -> list[str]:
+        return line.split() if delim == " " else line.split(delim)
+
+    fields = split(first)
+    names, units, header_lines = _header(fields, [split(ln) for ln in lines[1:2]])
+    header = names is not None
+    skip += header_lines
+    trailing = delim != " " and lines[min(1, len(lines) - 1) if header else 0].rstrip().endswith(
+        delim
+    )
+    return {
+        "delim": delim,
+        "squeeze": squeeze,
+        "names": names,
+        "units": units,
+        "skip": skip,
+        "trailing": trailing,
+        "ncols": len(fields),
+        "data_lines": len(lines) - (1 if header else 0),
+    }
+
+
+def _header(
+    fields: list[str], next_lines: list[list[str]]
+) -> tuple[list[str] | None, dict[str, str], int]:
+    """(column names, {name: unit} from a units row, lines they take) of the first line."""
+    if all(_is_number(x) for x in fields if x.strip()):
+        return None, {}, 0
+    names = [x.strip().strip('"').strip("'") for x in fields]
+    if next_lines:
+        second = [x.strip().strip('"') for x in next_lines[0]]
+        if not all(_is_number(x) for x in second if x):
+            return names, {n: u for n, u in zip(names, second, strict=False) if u}, 2
+    return names, {}, 1
+
+
+def _unique(names: list[str]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for j, n in enumerate(names):
+        base = n or f"__empty{j}"
+        k = seen.get(base, 0)
+        seen[base] = k + 1
+        out.append(base if k == 0 else f"{base}.{k}")
+    return out
+
+
+def _find_bad_line(path: Path, layout: dict[str, Any], column: int | None) -> tuple[int, str]:
+    """(1-based line, the offending field or line) for an error found by pyarrow."""
+    delim = layout["delim"]
+    want = len(layout["names"]) if layout["names"] else layout["ncols"]
+    with path.open("r", encoding="utf-8", errors="replace") as f:
+        for lineno, line in enumerate(f, start=1):
+            if lineno <= layout["skip"] or not line.strip():
+                continue
+            fields = line.split() if delim == " " else line.rstrip("\r\n").split(delim)
+            if column is None:
+                if len(fields) != want:
+                    return lineno, line.strip()
+            elif column < len(fields) and not _is_number(fields[column]):
+                return lineno, fields[column].strip()
+    return 0, ""
+
+
+def _arrow_error(path: Path, layout: dict[str, Any], col_names: list[str], msg: str) -> ReadError:
+    """The ReadError, with line and column, for pyarrow's message ``msg``."""
+    m = re.search(r"column #(\d+)", msg)
+    if m and "conversion error" in msg:
+        j = int(m.group(1))
+        line, field = _find_bad_line(path, layout, j)
+        return ReadError(
+            f"{path}: line {line}, column {col_names[j]!r}: {field!r} is not a number; "
+            "fix or remove that line"
+        )
+    if "Expected" in msg and "columns" in msg:
+        line, text = _find_bad_line(path, layout, None)
+        first = "header" if layout["names"] else "first line"
+        return ReadError(
+            f"{path}: line {line} has a different number of fields than the "
+            f"{len(col_names)} of the {first} ({text[:60]!r}); fix or remove that line"
+        )
+    return ReadError(f"{path}: not a readable table ({msg.splitlines()[0]})")
+
+
+def read_table(path: Path) -> Table:
+    """Every column of the text file ``path`` as float64, with names, units and line numbers."""
+    layout = _sniff(path)
+    names = layout["names"]
+    ncols = len(names) if names is not None else layout["ncols"]
+    col_names = _unique(names) if names is not None else [f"column {j}" for j in range(ncols)]
+    if layout["trailing"] and names is None:
+        col_names.append("__trailing")
+    include = [c for c in col_names if not c.startswith("__")]
+    read_opts = pacsv.ReadOptions(
+        skip_rows=layout["skip"], column_names=col_names, block_size=1 << 24
+    )
+    parse_opts = pacsv.ParseOptions(delimiter=layout["delim"])
+    convert = pacsv.ConvertOptions(
+        column_types=dict.fromkeys(col_names, pa.float64()),
+        null_values=_NULLS,
+        include_columns=include,
+    )
+    source: Any = _Squeezed(path) if layout["squeeze"] else path
+    try:
+        table = pacsv.read_csv(
+            io.BufferedReader(source) if layout["squeeze"] else source,
+            read_options=read_opts,
+            parse_options=parse_opts,
+            convert_options=convert,
+        )
+    except pa.ArrowInvalid as e:
+        raise _arrow_error(path, layout, col_names, str(e)) from None
+    finally:
+        if layout["squeeze"]:
+            source.close()
+    if table.num_rows == 0:
+        what = "a header only" if names is not None else "no data lines"
+        raise ReadError(f"{path}: {what}, no samples; give a log with samples")
+    arrays = [np.asarray(table.column(c).to_numpy(), dtype=np.float64) for c in include]
+    units = {n: u for n, u in layout["units"].items() if n in include}
+    skip = layout["skip"]
+    out = Table(
+        path=str(path),
+        format="text",
+        names=include,
+        arrays=arrays,
+        headerless=names is None,
+        units=units,
+        where=lambda i: f"line {skip + i + 1}",
+        meta={
+            "delimiter": "whitespace" if layout["delim"] == " " else layout["delim"],
+            "header": names is not None,
+            "columns": include,
+        },
+    )
+    for n, u in list(units.items()):
+        ok, tu = recognise_time(n)
+        if ok and tu is None and u in ("s", "ms", "us", "ns"):
+            out.time_unit = u
+            out.time_index = include.index(n)
+        elif not ok:
+            try:
+                parse_unit(u)
+            except ValueError:
+                del out.units[n]
+    return out
