@@ -6,6 +6,8 @@ The public API:
   with confidence intervals, computed in the Rust core.
 * :func:`simulate`: synthetic sensors with known noise terms (Rust core).
 * :class:`StateSpace`: the linear Gaussian model the filters take.
+* :func:`read` and :class:`Recording`: any IMU log (CSV, NumPy, MATLAB,
+  Parquet, ROS bags, PX4 ULog, R) as time, SI samples and a timing report.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -27,7 +29,9 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.io import read
 from imunoise.noise import NoiseModel, NoiseTerm, identify
+from imunoise.recording import Channel, Recording
 from imunoise.simulate import simulate, study_gyro
 from imunoise.statespace import StateSpace
 
@@ -35,18 +39,21 @@ __all__ = [
     "KINDS",
     "NOISE_TYPES",
     "AllanResult",
+    "Channel",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
     "NoiseModel",
     "NoiseTerm",
     "NonFiniteError",
+    "Recording",
     "ShapeError",
     "StateSpace",
     "TooShortError",
     "__version__",
     "allan",
     "identify",
+    "read",
     "simulate",
     "study_gyro",
 ]

@@ -126,6 +126,44 @@ def static_check(
     return out
 
 
+def _validated(
+    values: npt.ArrayLike,
+    names: Sequence[str],
+    sensors: Sequence[str],
+    units: Sequence[str] | None,
+) -> tuple[npt.NDArray[np.float64], list[str]]:
+    """(values as (n, k) float64, units), or the reason they cannot be analysed."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 1:
+        v = v[:, None]
+    if v.ndim != 2 or v.shape[1] != len(names) or len(sensors) != len(names):
+        raise ShapeError(
+            f"values of shape {v.shape} do not match {len(names)} names and "
+            f"{len(sensors)} sensor kinds"
+        )
+    for s in sensors:
+        if s not in ("gyro", "accel"):
+            raise InvalidParameterError(f"sensor kind {s!r}: choose 'gyro' or 'accel'")
+    unit_list = (
+        list(units) if units is not None else ["rad/s" if s == "gyro" else "m/s^2" for s in sensors]
+    )
+    finite = np.isfinite(v)
+    if not finite.all():
+        i, j = np.argwhere(~finite)[0]
+        raise InputError(
+            f"channel {names[j]}: sample {i} is {v[i, j]}; mend the log first "
+            "(--fill interpolate or drop)"
+        )
+    spread = v.max(axis=0) - v.min(axis=0)
+    for j, name in enumerate(names):
+        if spread[j] == 0.0:
+            raise InputError(
+                f"channel {name} is constant ({v[0, j]:g} {unit_list[j]}): a dead, saturated "
+                "or coarsely quantized axis has no noise to analyse; leave it out (--columns)"
+            )
+    return v, unit_list
+
+
 def analyze(
     values: npt.ArrayLike,
     rate: float,
@@ -162,6 +200,8 @@ def analyze(
         Confidence level of the Allan intervals and the terms'.
     seed : int
         Seed of the bootstrap intervals.
+    input_info : dict, optional
+        What to record of the input (path, format, timing) in the result.
 
     Raises
     ------
@@ -169,41 +209,16 @@ def analyze(
         The log is not static and ``allow_motion`` is False.
     InputError
         A channel is constant (a quantized, dead or saturated axis).
+
     """
-    v = np.asarray(values, dtype=np.float64)
-    if v.ndim == 1:
-        v = v[:, None]
-    if v.ndim != 2 or v.shape[1] != len(names) or len(sensors) != len(names):
-        raise ShapeError(
-            f"values of shape {v.shape} do not match {len(names)} names and "
-            f"{len(sensors)} sensor kinds"
-        )
-    for s in sensors:
-        if s not in ("gyro", "accel"):
-            raise InvalidParameterError(f"sensor kind {s!r}: choose 'gyro' or 'accel'")
-    unit_list = list(units) if units is not None else [
-        "rad/s" if s == "gyro" else "m/s^2" for s in sensors
-    ]
-    finite = np.isfinite(v)
-    if not finite.all():
-        i, j = np.argwhere(~finite)[0]
-        raise InputError(
-            f"channel {names[j]}: sample {i} is {v[i, j]}; mend the log first "
-            "(--fill interpolate or drop)"
-        )
-    spread = v.max(axis=0) - v.min(axis=0)
-    for j, name in enumerate(names):
-        if spread[j] == 0.0:
-            raise InputError(
-                f"channel {name} is constant ({v[0, j]:g} {unit_list[j]}): a dead, saturated "
-                "or coarsely quantized axis has no noise to analyse; leave it out (--columns)"
-            )
+    v, unit_list = _validated(values, names, sensors, units)
     notes: list[str] = []
     reasons = static_check(v, rate, sensors, names)
     if reasons:
         if not allow_motion:
             raise MotionError(
-                "the log does not look static: " + "; ".join(reasons)
+                "the log does not look static: "
+                + "; ".join(reasons)
                 + ". Allan analysis of sensor noise needs a static log; "
                 "pass --allow-motion to analyse it anyway"
             )
@@ -215,8 +230,13 @@ def analyze(
     for j, name in enumerate(names):
         model = identify(per[j], method, sensor=sensors[j], ci=ci, seed=seed)
         channels[name] = ChannelAnalysis(
-            name=name, sensor=sensors[j], unit=unit_list[j], mean=float(means[j]),
-            allan=per[j], model=model,
+            name=name,
+            sensor=sensors[j],
+            unit=unit_list[j],
+            mean=float(means[j]),
+            allan=per[j],
+            model=model,
         )
-    return Analysis(rate=float(rate), channels=channels, notes=tuple(notes),
-                    input=dict(input_info or {}))
+    return Analysis(
+        rate=float(rate), channels=channels, notes=tuple(notes), input=dict(input_info or {})
+    )

@@ -27,7 +27,8 @@ off an :class:`~imunoise.allan.AllanResult` in one of two ways.
     fitted model, the points of one octave moving together, refitted; the
     percentile interval) or from the Fisher information. Measured coverage
     of the nominal 95 % intervals over 30 simulated 4 h logs: N 90 %,
-    B 100 %, K 43 % (K is biased low by about 20 % when B and K overlap). A term the data do not support
+    B 100 %, K 43 % (K is biased low by about 20 % when B and K overlap).
+    A term the data do not support
     (left out by BIC, or contributing under 10 % of the variance at every
     tau measured) is reported as ``None`` with the reason.
 ``method="slopes"``

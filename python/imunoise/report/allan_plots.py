@@ -12,11 +12,11 @@ from pathlib import Path
 import matplotlib as mpl
 
 mpl.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from imunoise.analysis import Analysis  # noqa: E402
-from imunoise.noise import FLOOR  # noqa: E402
+from imunoise.analysis import Analysis
+from imunoise.noise import FLOOR
 
 __all__ = ["plot_sensor"]
 
@@ -63,7 +63,7 @@ def plot_sensor(analysis: Analysis, sensor: str, path: Path) -> Path | None:
         f"{'Gyroscope' if sensor == 'gyro' else 'Accelerometer'}: overlapping ADEV, "
         f"{chans[0].allan.ci or 0.683:g} interval (band), fit (dashed), terms (dotted)"
     )
-    ax.grid(True, which="both", alpha=0.3)
+    ax.grid(visible=True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

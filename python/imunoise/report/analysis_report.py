@@ -47,8 +47,12 @@ def markdown(analysis: Analysis, images: dict[str, str], settings: dict[str, Any
     lines += [f"Input: `{src}` at {analysis.rate:g} Hz.", ""]
     for sensor, img in images.items():
         lines += [f"## {sensor}", "", f"![{sensor} Allan deviation]({img})", ""]
-    lines += ["## Noise terms", "", "| channel | term | value | interval | unit | read at / why not |",
-              "|---|---|---|---|---|---|"]
+    lines += [
+        "## Noise terms",
+        "",
+        "| channel | term | value | interval | unit | read at / why not |",
+        "|---|---|---|---|---|---|",
+    ]
     for c in analysis.channels.values():
         for sym, t in c.model.terms.items():
             ci = "" if t.ci is None else f"{t.ci[0]:.4g} - {t.ci[1]:.4g}"
@@ -68,11 +72,10 @@ def markdown(analysis: Analysis, images: dict[str, str], settings: dict[str, Any
     return "\n".join(lines) + "\n"
 
 
-def write_report(
-    analysis: Analysis, out: Path, settings: dict[str, Any]
-) -> list[Path]:
+def write_report(analysis: Analysis, out: Path, settings: dict[str, Any]) -> list[Path]:
     """Write ``report.md``, ``report.html`` and the plots into ``out``."""
-    from imunoise.report.allan_plots import plot_sensor
+    # Imported here: matplotlib loads only when a report is asked for.
+    from imunoise.report.allan_plots import plot_sensor  # noqa: PLC0415
 
     written: list[Path] = []
     images = {}

@@ -69,16 +69,18 @@ def kalibr_yaml(
         Factor applied to every figure (>= 1 recommended for real use).
     rostopic : str or None
         The IMU topic, when the log came from a bag.
+
     """
     if not inflate > 0:
         raise InvalidParameterError(f"inflate {inflate} must be positive")
     lines = [
-        f"# Kalibr IMU noise model, written by imunoise from a static log at "
-        f"{analysis.rate:g} Hz.",
+        f"# Kalibr IMU noise model, written by imunoise from a static log at {analysis.rate:g} Hz.",
         "# noise_density: white noise N, continuous time; random_walk: bias random walk K,",
         "# continuous time (Kalibr discretises both with update_rate).",
-        f"# Axis chosen: {axis} (one value serves all three axes). Inflation: x{inflate:g}"
-        + (" (none)" if inflate == 1.0 else " (asked for)") + ".",
+        (
+            f"# Axis chosen: {axis} (one value serves all three axes). "
+            f"Inflation: x{inflate:g} {'(none)' if inflate == 1.0 else '(asked for)'}."
+        ),
     ]
     for sensor, word, units in (
         ("accel", "accelerometer", ("m/s^2/sqrt(Hz)", "m/s^3/sqrt(Hz)")),
