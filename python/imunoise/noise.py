@@ -252,7 +252,8 @@ def _wnnls(
     f: npt.NDArray[np.float64],
     avar: npt.NDArray[np.float64],
     edf: npt.NDArray[np.float64],
-    iterations: int = 100,
+    iterations: int = 40,
+    start: npt.NDArray[np.float64] | None = None,
 ) -> npt.NDArray[np.float64]:
     """Maximum likelihood of ``c >= 0`` under ``avar ~ (f c) chi2_edf / edf``.
 
@@ -261,21 +262,25 @@ def _wnnls(
     solves the likelihood's score equations (the estimates are gamma
     distributed: this is the gamma GLM with identity link, constrained to
     non-negative coefficients), so it is the constrained maximum likelihood.
+    ``start`` (a model curve) warm-starts the weights.
     """
-    model = avar.copy()
+    tiny = 1e-300
+    root = np.sqrt(edf / 2.0)
+    model = np.maximum(avar if start is None else start, tiny)
     c = np.zeros(f.shape[1])
-    # Columns scaled to unit norm: the five basis functions span many decades.
     for _ in range(iterations):
-        w = np.sqrt(edf / 2.0) / np.maximum(model, 1e-300)
+        w = root / model
         a = f * w[:, None]
-        scale = np.linalg.norm(a, axis=0)
+        # Columns scaled to unit norm: the five basis functions span decades.
+        scale = np.sqrt(np.einsum("ij,ij->j", a, a))
         scale[scale == 0] = 1.0
         sol, _ = optimize.nnls(a / scale, avar * w, maxiter=50 * f.shape[1])
         c = sol / scale
-        new = f @ c
-        if np.allclose(new, model, rtol=1e-9):
+        new = np.maximum(f @ c, tiny)
+        change = float(np.max(np.abs(new - model) / model))
+        model = new
+        if change < 1e-7:
             break
-        model = np.maximum(new, 1e-300)
     return c
 
 
@@ -398,7 +403,7 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
         draws = model * stats.chi2.ppf(u, edf) / edf
         boot = np.zeros((bootstrap, 5))
         for b in range(bootstrap):
-            boot[b, used] = _wnnls(f[:, used], draws[b], edf)
+            boot[b, used] = _wnnls(f[:, used], draws[b], edf, start=model)
     # Fisher information of the used coefficients under the chi-squared law
     # with the effective degrees of freedom: sum of edf/(2 m^2) f f'.
     fu = f[:, used]
@@ -486,7 +491,7 @@ def identify(
     sensor: str = "gyro",
     ci: float | None = None,
     intervals: str = "bootstrap",
-    bootstrap: int = 400,
+    bootstrap: int = 200,
     seed: int = 0,
 ) -> NoiseModel:
     """The IEEE 952 noise terms of an Allan deviation of SI rate samples.

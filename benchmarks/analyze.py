@@ -1,0 +1,97 @@
+"""End to end: imunoise's analysis of a 6-channel log against a peer pipeline.
+
+The log: 2.78 h at 100 Hz (1e6 samples a channel), three gyro and three
+accelerometer axes simulated with known terms, written as CSV in /tmp. The
+peer pipeline does what people do today: pandas.read_csv, then allantools
+oadev per channel at log-spaced taus, then the IEEE 952 slope reading (N at
+1 s from the -1/2 line, B as the minimum over 0.664). imunoise does more
+(intervals at every tau, the constrained ML fit with bootstrap intervals,
+the static check). Both are timed in this process, best of several runs,
+and the figures and the ratio printed. Not a test.
+
+    python benchmarks/analyze.py [--runs 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+
+def make_log(path: Path) -> None:
+    import imunoise
+
+    n_s, fs = 10_000.0, 100.0
+    g = imunoise.simulate(n_s, fs, arw=math.radians(0.3) / 60, bias_instability=math.radians(5)
+                          / 3600, channels=3, seed=1)
+    a = imunoise.simulate(n_s, fs, arw=0.05 / 60, bias_instability=5e-4, channels=3, seed=2)
+    t = np.arange(g.shape[0]) / fs
+    data = np.column_stack([t, g, a])
+    header = "t,gx,gy,gz,ax,ay,az\ns,rad/s,rad/s,rad/s,m/s^2,m/s^2,m/s^2"
+    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.9g")
+
+
+def peer(path: Path) -> dict[str, tuple[float, float]]:
+    import allantools
+    import pandas as pd
+
+    df = pd.read_csv(path, skiprows=[1])
+    out = {}
+    for name in ("gx", "gy", "gz", "ax", "ay", "az"):
+        y = df[name].to_numpy()
+        tau, adev, _, _ = allantools.oadev(y, rate=100.0, data_type="freq", taus="log10")
+        slope = np.gradient(np.log10(adev), np.log10(tau))
+        i = int(np.argmin(np.abs(slope + 0.5)))
+        n = 10 ** (np.log10(adev[i]) + 0.5 * np.log10(tau[i]))
+        out[name] = (float(n), float(adev.min() / 0.6643))
+    return out
+
+
+def ours(path: Path) -> dict[str, tuple[float, float]]:
+    import imunoise
+    from imunoise.analysis import analyze
+
+    rec = imunoise.read(path)
+    a = analyze(rec.values, rec.rate, names=list(rec.names),
+                sensors=[c.kind for c in rec.channels])
+    return {k: (c.model.terms["N"].value_si or math.nan, c.model.terms["B"].value_si or math.nan)
+            for k, c in a.channels.items()}
+
+
+def best(fn, arg, runs: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        out = fn(arg)
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=3)
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "imu.csv"
+        make_log(path)
+        mb = path.stat().st_size / 1e6
+        t_peer, r_peer = best(peer, path, args.runs)
+        t_ours, r_ours = best(ours, path, args.runs)
+    print(f"6-channel log, 1e6 samples a channel at 100 Hz ({mb:.0f} MB CSV), best of {args.runs}")
+    print(f"{'pandas + allantools.oadev + slopes':38} {t_peer:8.2f} s")
+    print(f"{'imunoise read + analyze (fit, CIs)':38} {t_ours:8.2f} s")
+    print(f"speed-up: {t_peer / t_ours:.1f}x")
+    print("gx: N [rad/sqrt(s)], B [rad/s]  truth 8.727e-05, 2.424e-05")
+    print(f"  peer     {r_peer['gx'][0]:.4e}, {r_peer['gx'][1]:.4e}")  # type: ignore[index]
+    print(f"  imunoise {r_ours['gx'][0]:.4e}, {r_ours['gx'][1]:.4e}")  # type: ignore[index]
+
+
+if __name__ == "__main__":
+    main()
