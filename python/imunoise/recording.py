@@ -330,7 +330,7 @@ class Recording:
             pos = dt[dt > 0]
             if pos.size == 0:
                 raise InvalidParameterError("cannot derive a rate from the time given: give rate")
-            rate = 1.0 / float(np.median(pos))
+            rate = float(f"{1.0 / float(np.median(pos)):.9g}")  # no float noise
             source_of_rate = "timestamps"
         timing = analyse_timing(
             t, v, names, rate, rate_source=source_of_rate, timestamps=time is not None

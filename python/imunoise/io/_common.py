@@ -410,13 +410,11 @@ def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]
     if declared is None:
         declared = recognise_time(table.names[time_index])[1]
     factor, tu, guessed = _time_unit(raw, declared, time_unit)
-    if guessed:
-        msg = (
-            f"{table.path}: time unit of column {table.names[time_index]!r} not given, "
-            f"guessed {tu} from its steps; give time_unit= (--time-unit) to be sure"
+    if guessed:  # detected, not warned: the steps leave little doubt (see _time_unit)
+        notes.append(
+            f"time unit of column {table.names[time_index]!r}: {tu}, detected from its steps "
+            "(the rate nearest 200 Hz); give time_unit= (--time-unit) to say otherwise"
         )
-        warnings.warn(msg, GuessWarning, stacklevel=4)
-        notes.append(msg)
     return raw * factor if factor != 1.0 else raw.astype(np.float64, copy=True)
 
 

@@ -3,7 +3,9 @@
 The ``sensor_msgs/Imu`` messages of one topic become the channels gx, gy,
 gz (``angular_velocity``, rad/s by the message's definition) and ax, ay, az
 (``linear_acceleration``, m/s^2), timed by their header stamps (the bag's
-receive times if every stamp is zero). The topic is the one given, or the
+receive times if every stamp is zero), counted from the first message's
+(whose epoch time is ``meta["start_time_s"]``), so that no nanosecond is
+lost to float64 rounding. The topic is the one given, or the
 only Imu topic of the bag; otherwise the error lists the topics there are.
 A ROS 2 bag is its folder (with ``metadata.yaml``), or the ``.db3`` or
 ``.mcap`` file in it; a lone ``.mcap`` file reads too.
@@ -122,6 +124,7 @@ def read_table(path: Path, topic: str | None = None) -> Table:
     bag = _bag_path(path)
     rows: list[tuple[float, ...]] = []
     received: list[int] = []
+    t0: int | None = None  # stamps are kept relative to the first one, exact in int ns
     try:
         with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
             topics = _topics(reader)
@@ -135,7 +138,10 @@ def read_table(path: Path, topic: str | None = None) -> Table:
                         f"{path}: message {k} on {name} does not decode ({e}); the bag is damaged"
                     ) from None
                 s, w, a = m.header.stamp, m.angular_velocity, m.linear_acceleration
-                rows.append((s.sec * 1e9 + s.nanosec, w.x, w.y, w.z, a.x, a.y, a.z))
+                ns = s.sec * 1_000_000_000 + s.nanosec
+                if t0 is None:
+                    t0 = ns
+                rows.append((ns - t0, w.x, w.y, w.z, a.x, a.y, a.z))
                 received.append(stamp)
             fmt = "rosbag2" if reader.is2 else "rosbag1"
     except (MissingDataError, CorruptFileError, ReadError):
@@ -149,8 +155,9 @@ def read_table(path: Path, topic: str | None = None) -> Table:
         raise ReadError(f"{path}: topic {name} holds no message")
     data = np.array(rows, dtype=np.float64)
     notes = []
-    if not np.any(data[:, 0]):
-        data[:, 0] = np.asarray(received, dtype=np.float64)
+    if not np.any(data[:, 0]) and t0 == 0:
+        t0 = received[0]
+        data[:, 0] = np.asarray([r - t0 for r in received], dtype=np.float64)
         notes.append("every header stamp is zero: the bag's receive times are used")
     return Table(
         path=f"{path}",
@@ -164,6 +171,7 @@ def read_table(path: Path, topic: str | None = None) -> Table:
         where=lambda i: f"message {i} on {name}",
         notes=notes,
         meta={
+            "start_time_s": (t0 or 0) * 1e-9,
             "topic": name,
             "topics": {t: {"type": v[0], "messages": v[1]} for t, v in topics.items()},
         },

@@ -1,0 +1,199 @@
+"""Delimited text logs: layouts, headers, time units, columns, and bad files."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pytest
+
+import imunoise
+from imunoise.errors import (
+    GuessWarning,
+    MissingDataError,
+    ReadError,
+    TimestampError,
+)
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+RNG = np.random.default_rng(7)
+N = 500
+GYRO = RNG.normal(0.0, 0.5, (N, 3))  # deg/s
+ACC = RNG.normal(0.0, 0.01, (N, 3)) + np.array([0.0, 0.0, 1.0])  # g
+DEG = math.pi / 180
+
+
+def _write(path: Path, header: str | None, time: np.ndarray | None, sep: str = ",") -> Path:
+    cols = [GYRO, ACC] if time is None else [time[:, None], GYRO, ACC]
+    data = np.hstack(cols)
+    with path.open("w") as f:
+        if header is not None:
+            f.write(header + "\n")
+        np.savetxt(f, data, delimiter=sep, fmt="%.10g")
+    return path
+
+
+def _check_values(rec: imunoise.Recording) -> None:
+    assert rec.names == ("gx", "gy", "gz", "ax", "ay", "az")
+    np.testing.assert_allclose(rec.values[:, :3], GYRO * DEG, rtol=1e-9)
+    np.testing.assert_allclose(rec.values[:, 3:], ACC * 9.80665, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("name", "scale", "unit"),
+    [
+        ("time", 1.0, "s"),
+        ("t_ms", 1e3, "ms"),
+        ("timestamp_us", 1e6, "us"),
+        ("time [ns]", 1e9, "ns"),
+    ],
+)
+def test_header_time_units_in_the_name(tmp_path: Path, name: str, scale: float, unit: str) -> None:
+    t = 1000.0 + np.arange(N) / 200.0
+    header = f"{name},gyro_x [deg/s],gyro_y [deg/s],gyro_z [deg/s],acc_x [g],acc_y [g],acc_z [g]"
+    f = _write(tmp_path / "log.csv", header, np.round(t * scale, 3))
+    rec = imunoise.read(f)
+    assert rec.rate == pytest.approx(200.0, rel=1e-9)
+    np.testing.assert_allclose(rec.time, t, rtol=1e-12)
+    assert rec.timing.rate_source == "timestamps"
+    assert rec.meta["time_column"] == name
+    assert not any("guessed" in n for n in rec.notes), unit
+    _check_values(rec)
+
+
+@pytest.mark.parametrize(("scale", "unit"), [(1.0, "s"), (1e3, "ms"), (1e6, "us"), (1e9, "ns")])
+def test_time_unit_guessed_from_the_steps(tmp_path: Path, scale: float, unit: str) -> None:
+    t = np.arange(N) / 100.0
+    f = _write(tmp_path / "log.csv", "t,gx,gy,gz,ax,ay,az", np.round(t * scale, 6))
+    rec = imunoise.read(f, gyro_units="deg/s", accel_units="g")
+    assert any(n.startswith(f"time unit of column 't': {unit}, detected") for n in rec.notes)
+    assert rec.rate == pytest.approx(100.0)
+    # Declared, the same file reads without a guess.
+    rec2 = imunoise.read(f, gyro_units="deg/s", accel_units="g", time_unit=unit)
+    np.testing.assert_array_equal(rec.time, rec2.time)
+
+
+def test_headerless_whitespace_with_time_first(tmp_path: Path) -> None:
+    # Runs of blanks and a blank at each line end, like the hfi log.
+    f = tmp_path / "log.txt"
+    t = 5.0 + np.arange(N) / 50.0
+    rows = np.hstack([t[:, None], GYRO, ACC])
+    f.write_text("".join("  " + "   ".join(f"{x:.10g}" for x in r) + " \n" for r in rows))
+    rec = imunoise.read(f, gyro_units="deg/s", accel_units="g")
+    assert rec.rate == pytest.approx(50.0)
+    assert rec.meta["delimiter"] == "whitespace"
+    assert any("column 0 taken as time" in n for n in rec.notes)
+    _check_values(rec)
+
+
+@pytest.mark.parametrize("sep", ["\t", ";", " "])
+def test_tsv_semicolon_and_single_blank(tmp_path: Path, sep: str) -> None:
+    f = _write(tmp_path / "log.txt", sep.join(["gx", "gy", "gz", "ax", "ay", "az"]), None, sep)
+    rec = imunoise.read(f, rate=100.0, gyro_units="deg/s", accel_units="g")
+    assert len(rec) == N
+    assert rec.timing.timestamps is False
+    assert rec.time[-1] == pytest.approx((N - 1) / 100.0)
+    _check_values(rec)
+
+
+def test_units_row_and_comments(tmp_path: Path) -> None:
+    f = tmp_path / "log.csv"
+    body = "\n".join(",".join(f"{x:.10g}" for x in r) for r in np.hstack([GYRO, ACC]))
+    f.write_text("# logger v1\n# static test\nwx,wy,wz,ax,ay,az\ndps,dps,dps,g,g,g\n" + body + "\n")
+    rec = imunoise.read(f, rate=100.0)  # units from the second line: no guess
+    assert [c.source_unit for c in rec.channels] == ["deg/s"] * 3 + ["g"] * 3
+    _check_values(rec)
+
+
+def test_columns_by_index_name_and_mapping(tmp_path: Path) -> None:
+    t = np.arange(N) / 100.0
+    f = _write(tmp_path / "log.csv", "time,gx,gy,gz,ax,ay,az", t)
+    kw = {"gyro_units": "deg/s", "accel_units": "g"}
+    assert imunoise.read(f, columns=[2], **kw).names == ("gy",)
+    assert imunoise.read(f, columns=["az", "gx"], **kw).names == ("az", "gx")
+    rec = imunoise.read(f, columns="time=0,gz=1", **kw)  # the CLI's text form
+    assert rec.names == ("gz",)
+    np.testing.assert_allclose(rec["gz"], GYRO[:, 0] * DEG, rtol=1e-9)
+    with pytest.raises(MissingDataError, match=r"column 9 asked for; the file has 7 column\(s\)"):
+        imunoise.read(f, columns=[9], **kw)
+    with pytest.raises(MissingDataError, match="no column 'mx'; it has 'time', 'gx'"):
+        imunoise.read(f, columns=["mx"], **kw)
+
+
+def test_other_columns_are_left_out_and_can_be_asked_for(tmp_path: Path) -> None:
+    f = tmp_path / "log.csv"
+    f.write_text("t,gx,temp\n0,0.1,20\n0.01,0.2,20.5\n0.02,0.3,21\n")
+    rec = imunoise.read(f, gyro_units="rad/s")
+    assert rec.names == ("gx",)
+    assert any("temp" in n for n in rec.notes)
+    rec = imunoise.read(f, gyro_units="rad/s", columns=["gx", "temp"])
+    assert rec["temp"].tolist() == [20.0, 20.5, 21.0]
+    assert rec.channels[1].kind == "other"
+
+
+def test_nan_fields_are_kept_and_reported(tmp_path: Path) -> None:
+    f = tmp_path / "log.csv"
+    f.write_text("t,gx\n0,1\n0.1,\n0.2,nan\n0.3,4\n0.4,inf\n")
+    rec = imunoise.read(f, gyro_units="rad/s")
+    assert rec.timing.nonfinite == 3
+    assert rec.timing.first_nonfinite == 1
+    mended = imunoise.read(f, gyro_units="rad/s", fill="interpolate")
+    assert mended["gx"].tolist() == pytest.approx([1.0, 2.0, 3.0, 4.0, 4.0])
+    assert mended.timing.nonfinite == 0
+    assert any("interpolated 3" in a for a in mended.timing.actions)
+
+
+def test_unit_guess_warns_and_names_the_guess(tmp_path: Path) -> None:
+    f = _write(tmp_path / "log.csv", "gx,gy,gz,ax,ay,az", None)
+    with pytest.warns(GuessWarning) as got:
+        rec = imunoise.read(f, rate=100.0)
+    text = " ".join(str(w.message) for w in got)
+    assert "gyro unit not given, guessed deg/s" in text
+    assert "accel unit not given, guessed g" in text
+    _check_values(rec)
+
+
+# Bad input: each refused with the place and the way out (the CLI runs the same cases).
+BAD_TEXT = {
+    "empty.csv": ("", ReadError, "empty file"),
+    "header_only.csv": ("t,gx,gy\n", ReadError, "a header only, no samples"),
+    "text_in_column.csv": (
+        "t,gx\n0,1\n0.1,2\n0.2,oops\n",
+        ReadError,
+        r"line 4, column 'gx': 'oops' is not a number",
+    ),
+    "short_row.csv": ("t,gx,gy\n0,1,2\n0.1,2\n", ReadError, "line 3 has a different number"),
+    "backwards.csv": (
+        "t,gx\n0,1\n0.1,1\n0.2,1\n0.15,1\n0.3,1\n",
+        TimestampError,
+        r"timestamps go backwards at line 5 .*--fill drop",
+    ),
+    "no_rate.csv": ("gx\n1\n2\n3\n", ReadError, r"no timestamps and no rate .*--rate HZ"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_TEXT))
+def test_bad_text_files_are_refused(tmp_path: Path, name: str) -> None:
+    content, error, pattern = BAD_TEXT[name]
+    f = tmp_path / name
+    f.write_text(content)
+    with pytest.raises(error, match=pattern):
+        imunoise.read(f, gyro_units="rad/s")
+    assert f.read_text() == content
+
+
+def test_backwards_timestamps_dropped_on_request(tmp_path: Path) -> None:
+    f = tmp_path / "b.csv"
+    f.write_text(BAD_TEXT["backwards.csv"][0])
+    rec = imunoise.read(f, gyro_units="rad/s", fill="drop")
+    assert rec.time.tolist() == [0.0, 0.1, 0.2, 0.3]
+    assert "steps back" in rec.timing.actions[0]
+    assert "line 5" in rec.timing.actions[0]
+
+
+def test_missing_file() -> None:
+    with pytest.raises(ReadError, match=r"nothere\.csv: no such file"):
+        imunoise.read("nothere.csv")
