@@ -36,7 +36,23 @@ def test_python_tour_runs() -> None:
 
 @pytest.mark.parametrize(
     "name",
-    ["imunoise", "imunoise.allan", "imunoise.errors", "imunoise.simulate", "imunoise.statespace"],
+    [
+        "imunoise",
+        "imunoise.allan",
+        "imunoise.errors",
+        "imunoise.simulate",
+        "imunoise.statespace",
+        "imunoise.recording",
+        "imunoise.units",
+        "imunoise.io",
+        "imunoise.io._common",
+        "imunoise.io.text",
+        "imunoise.io.numpy_files",
+        "imunoise.io.matlab",
+        "imunoise.io.parquet",
+        "imunoise.io.rosbag",
+        "imunoise.io.rdata_files",
+    ],
 )
 def test_docstring_examples(name: str) -> None:
     module = importlib.import_module(name)

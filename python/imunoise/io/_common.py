@@ -567,7 +567,7 @@ def _scalars(variables: Mapping[str, Any]) -> tuple[float | None, dict[str, str]
         if a.dtype.kind not in "biuf" or a.size != 1:
             continue
         v = float(a.reshape(-1)[0])
-        low = key.lower()
+        low = key.lower().rsplit(".", 1)[-1]  # a struct's field counts too
         if low in _RATE_KEYS and v > 0:
             rate = v
         m = _LSB.match(low)

@@ -10,7 +10,7 @@ only Imu topic of the bag; otherwise the error lists the topics there are.
 A ROS 2 bag is its folder (with ``metadata.yaml``), or the ``.db3`` or
 ``.mcap`` file in it; a lone ``.mcap`` file reads too.
 
->>> import tempfile, pathlib, imunoise
+>>> import tempfile, pathlib, numpy as np, imunoise
 >>> from rosbags.rosbag1 import Writer
 >>> from rosbags.typesys import Stores, get_typestore
 >>> ts = get_typestore(Stores.ROS1_NOETIC)
@@ -21,8 +21,8 @@ A ROS 2 bag is its folder (with ``metadata.yaml``), or the ``.db3`` or
 >>> with Writer(p) as w:
 ...     c = w.add_connection("/imu", Imu.__msgtype__, typestore=ts)
 ...     for k in range(20):
-...         m = Imu(Header(k, Time(1, k * 10_000_000), "imu"), Q(0, 0, 0, 1), [0.0] * 9,
-...                 V3(0.01, 0, 0), [0.0] * 9, V3(0, 0, 9.81), [0.0] * 9)
+...         m = Imu(Header(k, Time(1, k * 10_000_000), "imu"), Q(0, 0, 0, 1), np.zeros(9),
+...                 V3(0.01, 0, 0), np.zeros(9), V3(0, 0, 9.81), np.zeros(9))
 ...         w.write(c, k, ts.serialize_ros1(m, Imu.__msgtype__))
 >>> rec = imunoise.read(p)
 >>> rec.names, rec.rate, rec.meta["topic"]

@@ -12,9 +12,9 @@ blanks at the line ends is squeezed to single blanks on the fly, in blocks.
 
 >>> import tempfile, pathlib, imunoise
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
->>> _ = p.write_text("time_ms,gx [deg/s],ax [g]\\n0,0.5,1\\n10,0.5,1\\n20,0.5,1\\n")
+>>> _ = p.write_text("time_ms,gx [deg/s],ax [g]\n0,0.5,1\n10,0.5,1\n20,0.5,1\n")
 >>> rec = imunoise.read(p)
->>> rec.names, rec.rate, round(float(rec["gx"][0]), 6), rec["ax"][0]
+>>> rec.names, rec.rate, round(float(rec["gx"][0]), 6), float(rec["ax"][0])
 (('gx', 'ax'), 100.0, 0.008727, 9.80665)
 """
 
