@@ -28,8 +28,14 @@ def make_log(path: Path) -> None:
     import imunoise
 
     n_s, fs = 10_000.0, 100.0
-    g = imunoise.simulate(n_s, fs, arw=math.radians(0.3) / 60, bias_instability=math.radians(5)
-                          / 3600, channels=3, seed=1)
+    g = imunoise.simulate(
+        n_s,
+        fs,
+        arw=math.radians(0.3) / 60,
+        bias_instability=math.radians(5) / 3600,
+        channels=3,
+        seed=1,
+    )
     a = imunoise.simulate(n_s, fs, arw=0.05 / 60, bias_instability=5e-4, channels=3, seed=2)
     t = np.arange(g.shape[0]) / fs
     data = np.column_stack([t, g, a])
@@ -58,10 +64,11 @@ def ours(path: Path) -> dict[str, tuple[float, float]]:
     from imunoise.analysis import analyze
 
     rec = imunoise.read(path)
-    a = analyze(rec.values, rec.rate, names=list(rec.names),
-                sensors=[c.kind for c in rec.channels])
-    return {k: (c.model.terms["N"].value_si or math.nan, c.model.terms["B"].value_si or math.nan)
-            for k, c in a.channels.items()}
+    a = analyze(rec.values, rec.rate, names=list(rec.names), sensors=[c.kind for c in rec.channels])
+    return {
+        k: (c.model.terms["N"].value_si or math.nan, c.model.terms["B"].value_si or math.nan)
+        for k, c in a.channels.items()
+    }
 
 
 def best(fn, arg, runs: int) -> tuple[float, object]:
