@@ -19,7 +19,11 @@ from hypothesis.extra import numpy as hnp
 
 import imunoise
 
-finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
+# Magnitudes below 1e-100 are set to 0: their squares (the variance) would
+# be subnormal numbers, which carry fewer digits than the tolerances below.
+finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False).map(
+    lambda v: 0.0 if abs(v) < 1e-100 else v
+)
 series = hnp.arrays(np.float64, st.integers(16, 400), elements=finite)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -140,8 +141,9 @@ def test_cli_bad_logs(
 def test_analyze_without_a_file_is_the_study_gyro(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["analyze"]) == 0
     out = capsys.readouterr().out
-    line = next(ln for ln in out.splitlines() if "angle random walk" in ln)
-    assert float(line.split()[4]) == pytest.approx(1.426, rel=0.03)
+    found = re.search(r"angle random walk\W+([0-9.]+)", out)
+    assert found, out
+    assert float(found.group(1)) == pytest.approx(1.426, rel=0.03)
 
 
 ADIS = SHARED / "real" / "adis16405_calgary"

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -177,6 +177,7 @@ def analyze(
     ci: float = 0.683,
     seed: int = 0,
     input_info: dict[str, Any] | None = None,
+    on_step: Callable[[str, int, int], None] | None = None,
 ) -> Analysis:
     """Allan deviation and IEEE 952 terms of every channel of a static log.
 
@@ -202,6 +203,9 @@ def analyze(
         Seed of the bootstrap intervals.
     input_info : dict, optional
         What to record of the input (path, format, timing) in the result.
+    on_step : callable, optional
+        Called as ``on_step(what, done, total)`` as the work proceeds (the
+        command line's progress bar).
 
     Raises
     ------
@@ -223,11 +227,16 @@ def analyze(
                 "pass --allow-motion to analyse it anyway"
             )
         notes.extend(reasons)
+    steps = 1 + len(names)
+    if on_step:
+        on_step(f"Allan deviation of {len(names)} channels", 0, steps)
     means = v.mean(axis=0)
     results = allan(v - means, rate, taus=taus, ci=ci)
     per = results if isinstance(results, tuple) else (results,)
     channels = {}
     for j, name in enumerate(names):
+        if on_step:
+            on_step(f"noise terms of {name}", 1 + j, steps)
         model = identify(per[j], method, sensor=sensors[j], ci=ci, seed=seed)
         channels[name] = ChannelAnalysis(
             name=name,

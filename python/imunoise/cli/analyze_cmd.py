@@ -11,8 +11,10 @@ Without a FILE it analyses the built-in simulated gyro of the study.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +23,7 @@ import numpy as np
 from imunoise.analysis import analyze
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import InputError, InvalidParameterError
-from imunoise.report.analysis_report import table, write_report
+from imunoise.report.analysis_report import print_tables, write_report
 from imunoise.report.files import write_json, write_text
 from imunoise.report.kalibr import kalibr_yaml
 from imunoise.simulate import study_gyro
@@ -105,6 +107,23 @@ def _load(
     return values, names, sensors, rate, info, topic
 
 
+@contextlib.contextmanager
+def _progress(samples: int) -> Iterator[Callable[[str, int, int], None] | None]:
+    """A rich progress bar on stderr for long logs at a terminal; else nothing."""
+    if samples < 2_000_000 or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.progress import Progress  # noqa: PLC0415
+
+    with Progress(transient=True) as bar:
+        task = bar.add_task("analysing", total=1)
+
+        def step(what: str, done: int, total: int) -> None:
+            bar.update(task, description=what, completed=done, total=total)
+
+        yield step
+
+
 def run(args: argparse.Namespace) -> int:
     """Analyse, print the table, write what was asked for."""
     values, names, sensors, rate, info, topic = _load(args)
@@ -129,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
         yaml = kalibr_yaml(
             result, axis=args.kalibr_axis, inflate=args.kalibr_inflate, rostopic=topic
         )
-    print(table(result))
+    print_tables(result, file=sys.stdout)
     if args.json:
         write_json(args.json, result.to_dict())
         print(f"wrote {args.json}", file=sys.stderr)

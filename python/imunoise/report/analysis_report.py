@@ -9,7 +9,7 @@ from typing import Any
 from imunoise.analysis import Analysis
 from imunoise.report.files import write_text
 
-__all__ = ["markdown", "table", "write_report"]
+__all__ = ["markdown", "print_tables", "table", "write_report"]
 
 
 def _fmt(v: float | None, ci: tuple[float, float] | None) -> str:
@@ -38,6 +38,39 @@ def table(analysis: Analysis) -> str:
             out.append(f"  {key:<28} {_fmt(fig.value, fig.ci):>36} {fig.unit:<16} {fig.form}")
     out.extend(f"note: {n}" for n in analysis.notes)
     return "\n".join(out)
+
+
+def print_tables(analysis: Analysis, file: Any = None) -> None:
+    """One rich table per channel on the terminal (plain text when piped)."""
+    from rich.console import Console  # noqa: PLC0415 (the CLI's dependency only)
+    from rich.table import Table  # noqa: PLC0415
+
+    console = Console(file=file, width=140, highlight=False)
+    for c in analysis.channels.values():
+        m = c.model
+        t = Table(
+            title=f"{c.name}: {c.sensor}, mean {c.mean:.6g} {c.unit}, method {m.method}, "
+            f"{m.ci:g} intervals",
+            title_justify="left",
+        )
+        for col in ("term", "value", "interval", "unit", "read at / why not"):
+            t.add_column(col)
+        for sym, term in m.terms.items():
+            ci = "" if term.ci is None else f"{term.ci[0]:.4g} - {term.ci[1]:.4g}"
+            val = "-" if term.value is None else f"{term.value:.4g}"
+            why = (
+                (term.reason or "")
+                if term.value is None
+                else (f"{term.tau_s:.3g} s" if term.tau_s else "")
+            )
+            t.add_row(f"{sym} {term.name}", val, ci, term.unit, why)
+        for key, fig in {**m.continuous, **m.discrete}.items():
+            ci = "" if fig.ci is None else f"{fig.ci[0]:.4g} - {fig.ci[1]:.4g}"
+            val = "-" if fig.value is None else f"{fig.value:.4g}"
+            t.add_row(key, val, ci, fig.unit, fig.form)
+        console.print(t)
+    for n in analysis.notes:
+        console.print(f"note: {n}")
 
 
 def markdown(analysis: Analysis, images: dict[str, str], settings: dict[str, Any]) -> str:
