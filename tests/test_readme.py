@@ -44,6 +44,7 @@ def test_python_tour_runs() -> None:
         "imunoise.statespace",
         "imunoise.noise",
         "imunoise.analysis",
+        "imunoise.stream",
         "imunoise.recording",
         "imunoise.units",
         "imunoise.io",

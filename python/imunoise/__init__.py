@@ -34,6 +34,7 @@ from imunoise.noise import NoiseModel, NoiseTerm, identify
 from imunoise.recording import Channel, Recording
 from imunoise.simulate import simulate, study_gyro
 from imunoise.statespace import StateSpace
+from imunoise.stream import allan_stream
 
 __all__ = [
     "KINDS",
@@ -52,6 +53,7 @@ __all__ = [
     "TooShortError",
     "__version__",
     "allan",
+    "allan_stream",
     "identify",
     "read",
     "simulate",

@@ -241,6 +241,38 @@ def _intervals(
     return lo, hi
 
 
+def _results(
+    raw: list[tuple[Any, ...]], *, kind: str, rate: float, ci: float | None, input_: str
+) -> list[AllanResult]:
+    """AllanResults, with intervals, from the core's per-channel columns."""
+    results = []
+    for m, tau, n, var, a, edf in raw:
+        if ci is None:
+            lo = hi = np.full(var.shape, np.nan)
+            a_out = np.full(var.shape, -128, dtype=np.int64)
+        else:
+            lo, hi = _intervals(var, edf, float(ci))
+            a_out = np.where(a == _NO_ALPHA, -128, a)
+        results.append(
+            AllanResult(
+                tau=_frozen(tau, np.float64),
+                m=_frozen(m, np.int64),
+                avar=_frozen(var, np.float64),
+                adev=_frozen(np.sqrt(var), np.float64),
+                n=_frozen(n, np.int64),
+                edf=_frozen(edf, np.float64),
+                ci_low=_frozen(lo, np.float64),
+                ci_high=_frozen(hi, np.float64),
+                alpha=_frozen(a_out, np.int64),
+                kind=kind,
+                rate=rate,
+                ci=None if ci is None else float(ci),
+                input=input_,
+            )
+        )
+    return results
+
+
 def allan(
     data: npt.ArrayLike,
     rate: float,
@@ -333,29 +365,5 @@ def allan(
             f"{n_samples / r:g} s and were dropped",
             stacklevel=2,
         )
-    results = []
-    for m, tau, n, var, a, edf in raw:
-        if ci is None:
-            lo = hi = np.full(var.shape, np.nan)
-            a_out = np.full(var.shape, -128, dtype=np.int64)
-        else:
-            lo, hi = _intervals(var, edf, float(ci))
-            a_out = np.where(a == _NO_ALPHA, -128, a)
-        results.append(
-            AllanResult(
-                tau=_frozen(tau, np.float64),
-                m=_frozen(m, np.int64),
-                avar=_frozen(var, np.float64),
-                adev=_frozen(np.sqrt(var), np.float64),
-                n=_frozen(n, np.int64),
-                edf=_frozen(edf, np.float64),
-                ci_low=_frozen(lo, np.float64),
-                ci_high=_frozen(hi, np.float64),
-                alpha=_frozen(a_out, np.int64),
-                kind=str(kind),
-                rate=r,
-                ci=None if ci is None else float(ci),
-                input=str(input),
-            )
-        )
+    results = _results(raw, kind=str(kind), rate=r, ci=ci, input_=str(input))
     return results[0] if arr.ndim == 1 else tuple(results)

@@ -12,6 +12,8 @@ use imunoise_core::Error;
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
+mod stream;
+
 mod errors {
     pyo3::import_exception!(imunoise.errors, NonFiniteError);
     pyo3::import_exception!(imunoise.errors, TooShortError);
@@ -98,21 +100,24 @@ fn allan<'py>(
         }
     }
     .map_err(|e| to_py(&e))?;
-    result
-        .iter()
-        .map(|pts| {
-            let (m, tau, n, var, a, e) = columns(pts);
-            let items = [
-                m.into_pyarray(py).into_any(),
-                tau.into_pyarray(py).into_any(),
-                n.into_pyarray(py).into_any(),
-                var.into_pyarray(py).into_any(),
-                a.into_pyarray(py).into_any(),
-                e.into_pyarray(py).into_any(),
-            ];
-            pyo3::types::PyTuple::new(py, items)
-        })
-        .collect()
+    result.iter().map(|pts| columns_tuple(py, pts)).collect()
+}
+
+/// One channel's points as the tuple of arrays `(m, tau, n, var, alpha, edf)`.
+fn columns_tuple<'py>(
+    py: Python<'py>,
+    pts: &[Point],
+) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    let (m, tau, n, var, a, e) = columns(pts);
+    let items = [
+        m.into_pyarray(py).into_any(),
+        tau.into_pyarray(py).into_any(),
+        n.into_pyarray(py).into_any(),
+        var.into_pyarray(py).into_any(),
+        a.into_pyarray(py).into_any(),
+        e.into_pyarray(py).into_any(),
+    ];
+    pyo3::types::PyTuple::new(py, items)
 }
 
 /// Averaging factors of a named grid (`octave`, `decade`, `log`, `all`) for
@@ -203,6 +208,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(edf_greenhall, m)?)?;
     m.add_function(wrap_pyfunction!(allan_kinds, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_class::<stream::AllanStream>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

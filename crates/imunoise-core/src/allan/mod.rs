@@ -13,7 +13,8 @@ pub mod kernels;
 mod kind;
 pub mod noise_id;
 pub mod phase;
-mod simd;
+pub(crate) mod simd;
+pub mod stream;
 
 use ndarray::{ArrayView1, ArrayView2, Axis};
 use rayon::prelude::*;
@@ -122,7 +123,8 @@ fn noise_exponents(x: &[f64], ms: &[usize], opts: &Options) -> Vec<i32> {
         .collect()
 }
 
-fn point_edf(kind: Kind, alpha: i32, m: usize, n_phase: usize) -> Option<f64> {
+/// EDF of `kind` at factor `m` for noise exponent `alpha`.
+pub(crate) fn edf_for(kind: Kind, alpha: i32, m: usize, n_phase: usize) -> Option<f64> {
     let d = kind.difference_order();
     match kind {
         Kind::Standard | Kind::Hadamard => edf::greenhall(alpha, d, m, n_phase, false, false),
@@ -185,7 +187,7 @@ fn on_phase(x: &[f64], scale: f64, ms: &[usize], opts: &Options) -> Result<Vec<P
         let alphas = noise_exponents(x, &ms, opts);
         for (p, a) in points.iter_mut().zip(alphas) {
             p.alpha = Some(a);
-            p.edf = point_edf(opts.kind, a, p.m, x.len());
+            p.edf = edf_for(opts.kind, a, p.m, x.len());
         }
     }
     Ok(points)

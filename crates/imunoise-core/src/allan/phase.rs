@@ -20,7 +20,7 @@ fn check_finite(data: ArrayView1<'_, f64>) -> Result<(), Error> {
 }
 
 /// Samples per block of the blocked, parallel integration.
-const BLOCK: usize = 1 << 14;
+pub(super) const BLOCK: usize = 1 << 14;
 
 /// Integrates a rate series into phase in samples: `x_0 = 0`,
 /// `x_{k+1} = x_k + (y_k - mean(y))`, length `len(y) + 1`.
@@ -99,7 +99,7 @@ pub fn integrate_rate(y: ArrayView1<'_, f64>) -> Result<Vec<f64>, Error> {
 
 /// Sum of `f(v)` over a slice, in independent lanes (vectorisable).
 #[inline]
-fn lane_sum(b: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+pub(super) fn lane_sum(b: &[f64], f: impl Fn(f64) -> f64) -> f64 {
     const LANES: usize = 8;
     let mut acc = [0.0f64; LANES];
     let chunks = b.chunks_exact(LANES);

@@ -36,7 +36,7 @@ fn third_avx2(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> f64 {
 }
 
 /// `sum (c - 2b + a)^2` on the best instruction set available.
-pub(super) fn dispatch_second(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+pub(crate) fn dispatch_second(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if has_avx2_fma() {
         // SAFETY: the processor reported AVX2 and FMA just above.
@@ -46,7 +46,7 @@ pub(super) fn dispatch_second(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
 }
 
 /// `sum (d - 3c + 3b - a)^2` on the best instruction set available.
-pub(super) fn dispatch_third(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> f64 {
+pub(crate) fn dispatch_third(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if has_avx2_fma() {
         // SAFETY: the processor reported AVX2 and FMA just above.

@@ -1,0 +1,667 @@
+//! The Allan variance of a log too long to hold in memory, in two passes.
+//!
+//! Pass 1 ([`Scan`]) reads the rate samples once, chunk by chunk, and keeps
+//! one number per block of [`phase::BLOCK`] samples: the block's sum. That
+//! fixes the mean and every block's starting phase exactly as
+//! [`phase::integrate_rate`] does in memory. Pass 2 ([`Sweep`]) reads the
+//! samples again, rebuilds the phase block by block (the same operations
+//! in the same order, so the same numbers), and feeds it through a window
+//! that keeps only the last `d * m_max + 1` phase values, running the
+//! kernels on each new stretch. Memory is that window plus one block per
+//! channel, whatever the length of the log; the result equals the
+//! in-memory one but for the order of the final additions (1e-13
+//! relative).
+//!
+//! Kinds: `overlapping`, `standard`, `hadamard`, `overlapping_hadamard`
+//! (the modified and total variances need the whole record at once: their
+//! sliding window and reflected ends are not streamed here). The noise
+//! type of each tau is identified on the way, from the phase at multiples
+//! of `m`, with shifted running sums.
+
+use super::kernels::normaliser;
+use super::phase::{lane_sum, BLOCK};
+use super::{edf_for, noise_id, Kind, Point};
+use crate::sum::Neumaier;
+use crate::Error;
+
+/// `sum (d-th difference)^2` of aligned pieces: `x[k]` is the stretch at
+/// offset `k m`, all of length `len`; parallel over the stretch.
+fn kernel_sum(x: &[&[f64]], len: usize, d: usize) -> f64 {
+    use rayon::prelude::*;
+    const PART: usize = 1 << 16;
+    let parts: Vec<f64> = (0..len)
+        .step_by(PART)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|&s| {
+            let e = (s + PART).min(len);
+            if d == 2 {
+                super::simd::dispatch_second(&x[0][s..e], &x[1][s..e], &x[2][s..e])
+            } else {
+                super::simd::dispatch_third(&x[0][s..e], &x[1][s..e], &x[2][s..e], &x[3][s..e])
+            }
+        })
+        .collect();
+    crate::sum::sum(parts)
+}
+
+/// Pass 1: block sums of the rate, its mean and the first non-finite sample.
+#[derive(Debug, Clone, Default)]
+pub struct Scan {
+    shift: Option<f64>,
+    parts: Vec<f64>,
+    pending: Vec<f64>,
+    n: usize,
+}
+
+impl Scan {
+    /// Adds the next chunk of rate samples.
+    pub fn push(&mut self, chunk: &[f64]) -> Result<(), Error> {
+        if let Some(i) = chunk.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                index: self.n + i,
+                value: chunk[i],
+            });
+        }
+        let shift = *self
+            .shift
+            .get_or_insert(chunk.first().copied().unwrap_or(0.0));
+        for &v in chunk {
+            self.pending.push(v);
+            if self.pending.len() == BLOCK {
+                self.parts.push(lane_sum(&self.pending, |v| v - shift));
+                self.pending.clear();
+            }
+        }
+        self.n += chunk.len();
+        Ok(())
+    }
+
+    /// Samples seen so far.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether no sample was seen.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The mean and each block's starting phase, for [`Sweep`].
+    #[must_use]
+    pub fn finish(mut self) -> Phase {
+        let shift = self.shift.unwrap_or(0.0);
+        if !self.pending.is_empty() {
+            self.parts.push(lane_sum(&self.pending, |v| v - shift));
+        }
+        let excess = if self.n == 0 {
+            0.0
+        } else {
+            crate::sum::sum(self.parts.iter().copied()) / self.n as f64
+        };
+        let mut start = Vec::with_capacity(self.parts.len());
+        let mut acc = Neumaier::default();
+        for (k, p) in self.parts.iter().enumerate() {
+            start.push(acc.value());
+            let len = BLOCK.min(self.n - k * BLOCK) as f64;
+            acc.add(p - len * excess);
+        }
+        Phase {
+            mean: shift + excess,
+            start,
+            n: self.n,
+        }
+    }
+}
+
+/// What pass 1 learnt: enough to rebuild the phase block by block.
+#[derive(Debug, Clone)]
+pub struct Phase {
+    mean: f64,
+    start: Vec<f64>,
+    n: usize,
+}
+
+impl Phase {
+    /// Number of rate samples (the phase has one more point).
+    #[must_use]
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+}
+
+/// Streamed lag-1 autocorrelation sums of one differencing level.
+#[derive(Debug, Clone, Default)]
+struct Lag1 {
+    shift: Option<f64>,
+    prev: Option<f64>,
+    count: usize,
+    sum: f64,
+    sq: f64,
+    cross: f64,
+    first: f64,
+    last: f64,
+}
+
+impl Lag1 {
+    fn push(&mut self, u: f64) {
+        let s = *self.shift.get_or_insert(u);
+        let v = u - s;
+        if let Some(p) = self.prev {
+            self.cross += p * v;
+        } else {
+            self.first = v;
+        }
+        self.sum += v;
+        self.sq += v * v;
+        self.last = v;
+        self.prev = Some(v);
+        self.count += 1;
+    }
+
+    /// r1 with the mean removed, from the shifted sums.
+    fn r1(&self) -> f64 {
+        let n = self.count as f64;
+        let mu = self.sum / n;
+        let den = self.sq - n * mu * mu;
+        let num = self.cross - mu * (2.0 * self.sum - self.first - self.last) + (n - 1.0) * mu * mu;
+        if den > 0.0 {
+            num / den
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Noise identification of one factor, streamed (see [`noise_id`]).
+#[derive(Debug, Clone, Default)]
+struct NoiseStream {
+    /// The last phase values at multiples of m: x_{(k-3)m} .. x_{km}.
+    hist: Vec<f64>,
+    levels: [Lag1; 3],
+}
+
+impl NoiseStream {
+    fn push(&mut self, x: f64) {
+        self.hist.push(x);
+        if self.hist.len() > 4 {
+            self.hist.remove(0);
+        }
+        let h = &self.hist;
+        let k = h.len();
+        if k >= 2 {
+            self.levels[0].push(h[k - 1] - h[k - 2]);
+        }
+        if k >= 3 {
+            self.levels[1].push(h[k - 1] - 2.0 * h[k - 2] + h[k - 3]);
+        }
+        if k >= 4 {
+            self.levels[2].push(h[k - 1] - 3.0 * h[k - 2] + 3.0 * h[k - 3] - h[k - 4]);
+        }
+    }
+
+    fn alpha(&self) -> Option<i32> {
+        if self.levels[0].count < noise_id::MIN_POINTS {
+            return None;
+        }
+        for (d, level) in self.levels.iter().enumerate() {
+            let r1 = level.r1();
+            let delta = r1 / (1.0 + r1);
+            if delta < 0.25 || d >= noise_id::D_MAX {
+                return Some((-(2.0 * delta).round_ties_even() - 2.0 * d as f64) as i32);
+            }
+        }
+        None
+    }
+}
+
+/// Pass 2: the phase rebuilt and swept through a bounded window.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    phase: Phase,
+    kind: Kind,
+    ms: Vec<usize>,
+    terms: Vec<usize>,
+    next: Vec<usize>,
+    sums: Vec<Neumaier>,
+    noise: Vec<NoiseStream>,
+    next_noise: Vec<usize>,
+    /// Ring of the last `capacity` phase values: global index g at g % capacity.
+    ring: Vec<f64>,
+    capacity: usize,
+    /// Phase values written so far (the global index of the next one).
+    end: usize,
+    /// `end` when the kernels last ran.
+    ran: usize,
+    pending: Vec<f64>,
+    seen: usize,
+}
+
+/// Phase values the kernels wait for between runs: large runs keep the
+/// per-run cost (one call per factor) negligible.
+const RUN: usize = 1 << 20;
+
+impl Sweep {
+    /// A sweep of `kind` at the factors `ms` (those without terms for the
+    /// log's length are dropped); `max_window` bounds the phase values
+    /// kept, and a factor needing more is an error that says so.
+    pub fn new(phase: Phase, kind: Kind, ms: &[usize], max_window: usize) -> Result<Sweep, Error> {
+        if !matches!(
+            kind,
+            Kind::Overlapping | Kind::Standard | Kind::Hadamard | Kind::OverlappingHadamard
+        ) {
+            return Err(Error::InvalidParameter(format!(
+                "the {} variance is not streamed (it needs the whole record); \
+                 use overlapping, standard, hadamard or overlapping_hadamard",
+                kind.name()
+            )));
+        }
+        let n_phase = phase.n + 1;
+        let mut ms: Vec<usize> = ms
+            .iter()
+            .copied()
+            .filter(|&m| kind.terms(n_phase, m).is_some())
+            .collect();
+        ms.sort_unstable();
+        ms.dedup();
+        if ms.is_empty() {
+            return Err(Error::TooShort {
+                samples: phase.n,
+                needed: 3,
+                what: format!("the {} variance at the shortest tau asked for", kind.name()),
+            });
+        }
+        let d = kind.difference_order() as usize;
+        let keep = d * ms[ms.len() - 1] + 1;
+        if keep > max_window {
+            return Err(Error::InvalidParameter(format!(
+                "averaging factor {} needs a window of {keep} phase values, beyond the {} \
+                 allowed; drop the longest taus or allow more memory",
+                ms[ms.len() - 1],
+                max_window
+            )));
+        }
+        let terms = ms
+            .iter()
+            .map(|&m| kind.terms(n_phase, m).unwrap_or(0))
+            .collect();
+        let count = ms.len();
+        Ok(Sweep {
+            phase,
+            kind,
+            ms,
+            terms,
+            next: vec![0; count],
+            sums: vec![Neumaier::default(); count],
+            noise: vec![NoiseStream::default(); count],
+            next_noise: vec![0; count],
+            ring: vec![0.0; (keep + RUN).min(n_phase)],
+            capacity: (keep + RUN).min(n_phase),
+            end: 1, // x_0 = 0 is already in place
+            ran: 0,
+            pending: Vec::with_capacity(BLOCK),
+            seen: 0,
+        })
+    }
+
+    /// Adds the next chunk of rate samples (the same samples, in the same
+    /// order, as pass 1 saw).
+    pub fn push(&mut self, chunk: &[f64]) -> Result<(), Error> {
+        for &v in chunk {
+            self.pending.push(v);
+            if self.pending.len() == BLOCK {
+                self.block()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Integrates the pending block into the window and runs the kernels.
+    fn block(&mut self) -> Result<(), Error> {
+        let b = self.seen / BLOCK;
+        let base = *self.phase.start.get(b).ok_or_else(|| {
+            Error::InvalidParameter(
+                "pass 2 was given more samples than pass 1; feed both the same log".into(),
+            )
+        })?;
+        let mean = self.phase.mean;
+        let mut local = 0.0;
+        for v in &self.pending {
+            local += v - mean;
+            self.ring[self.end % self.capacity] = base + local;
+            self.end += 1;
+        }
+        self.seen += self.pending.len();
+        self.pending.clear();
+        if self.end - self.ran >= RUN {
+            self.run();
+        }
+        Ok(())
+    }
+
+    /// `f(slices)` over global term starts `lo .. hi`, with one slice per
+    /// offset in `offsets`, cut where any of them wraps around the ring.
+    fn pieces(&self, lo: usize, hi: usize, offsets: &[usize], f: &mut dyn FnMut(&[&[f64]])) {
+        let c = self.capacity;
+        let mut cur = lo;
+        while cur < hi {
+            let step = offsets
+                .iter()
+                .map(|o| c - (cur + o) % c)
+                .fold(hi - cur, usize::min);
+            let slices: Vec<&[f64]> = offsets
+                .iter()
+                .map(|o| {
+                    let p = (cur + o) % c;
+                    &self.ring[p..p + step]
+                })
+                .collect();
+            f(&slices);
+            cur += step;
+        }
+    }
+
+    /// Kernels over every term whose points are all written, factor by
+    /// factor (their stretches lie at different places in the ring), each
+    /// in parallel over its stretch.
+    fn run(&mut self) {
+        let end = self.end;
+        let d = self.kind.difference_order() as usize;
+        let overlapping = matches!(self.kind, Kind::Overlapping | Kind::OverlappingHadamard);
+        for (j, &m) in self.ms.iter().enumerate() {
+            let ready = end.saturating_sub(d * m);
+            let offsets: Vec<usize> = (0..=d).map(|k| k * m).collect();
+            if overlapping {
+                let hi = ready.min(self.terms[j]);
+                let lo = self.next[j];
+                let mut total = Neumaier::default();
+                self.pieces(lo, hi.max(lo), &offsets, &mut |sl| {
+                    let len = sl[0].len();
+                    let x: Vec<&[f64]> = sl.to_vec();
+                    total.add(kernel_sum(&x, len, d));
+                });
+                self.sums[j].add(total.value());
+                self.next[j] = hi.max(lo);
+            } else {
+                let hi = ready.min(self.terms[j] * m);
+                let mut i = self.next[j];
+                let c = self.capacity;
+                while i < hi {
+                    let at = |k: usize| self.ring[(i + k * m) % c];
+                    let v = if d == 2 {
+                        at(2) - 2.0 * at(1) + at(0)
+                    } else {
+                        at(3) - 3.0 * at(2) + 3.0 * at(1) - at(0)
+                    };
+                    self.sums[j].add(v * v);
+                    i += m;
+                }
+                self.next[j] = i;
+            }
+            // Noise identification: phase values at multiples of m.
+            while self.next_noise[j] < end {
+                let x = self.ring[self.next_noise[j] % self.capacity];
+                self.noise[j].push(x);
+                self.next_noise[j] += m;
+            }
+        }
+        self.ran = end;
+    }
+
+    /// The variance at every factor; `noise` fixes the EDF's noise type, or
+    /// identifies it (None); `edf` whether to compute the EDF at all.
+    pub fn finish(mut self, rate: f64, noise: Option<i32>, edf: bool) -> Result<Vec<Point>, Error> {
+        if !self.pending.is_empty() {
+            self.block()?;
+        }
+        self.run();
+        if self.seen != self.phase.n {
+            return Err(Error::InvalidParameter(format!(
+                "pass 2 saw {} samples, pass 1 {}; feed both the same log",
+                self.seen, self.phase.n
+            )));
+        }
+        let n_phase = self.phase.n + 1;
+        let tau0 = 1.0 / rate;
+        let d = self.kind.difference_order() as i32;
+        let mut last = 0;
+        Ok(self
+            .ms
+            .iter()
+            .enumerate()
+            .map(|(j, &m)| {
+                let n = self.terms[j];
+                let var = self.sums[j].value() / n as f64 / normaliser(self.kind, m);
+                let alpha = edf.then(|| {
+                    let a = noise.or_else(|| self.noise[j].alpha()).unwrap_or(last);
+                    last = a;
+                    a.clamp(2 - 2 * d, 2)
+                });
+                Point {
+                    m,
+                    tau: m as f64 * tau0,
+                    n,
+                    var,
+                    alpha,
+                    edf: alpha.and_then(|a| edf_for(self.kind, a, m, n_phase)),
+                }
+            })
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::allan::{analyze, Input, NoiseChoice, Options};
+    use ndarray::Array1;
+
+    fn series(n: usize) -> Vec<f64> {
+        let mut s: u64 = 7;
+        let mut walk = 0.0;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                walk += 1e-3 * u;
+                300.0 + u + walk
+            })
+            .collect()
+    }
+
+    fn streamed(y: &[f64], chunk: usize, kind: Kind, ms: &[usize]) -> Vec<Point> {
+        let mut scan = Scan::default();
+        for c in y.chunks(chunk) {
+            scan.push(c).unwrap();
+        }
+        let mut sweep = Sweep::new(scan.finish(), kind, ms, usize::MAX).unwrap();
+        for c in y.chunks(chunk) {
+            sweep.push(c).unwrap();
+        }
+        sweep.finish(1.0, None, true).unwrap()
+    }
+
+    #[test]
+    fn equals_the_in_memory_result() {
+        let y = series(3 * BLOCK + 1234);
+        let ms: Vec<usize> = (0..15).map(|k| 1 << k).chain([3, 77, 1000]).collect();
+        for kind in [
+            Kind::Overlapping,
+            Kind::Standard,
+            Kind::Hadamard,
+            Kind::OverlappingHadamard,
+        ] {
+            let opts = Options {
+                kind,
+                input: Input::Rate,
+                rate: 1.0,
+                noise: NoiseChoice::Auto,
+                edf: true,
+            };
+            let want = analyze(Array1::from(y.clone()).view(), &ms, &opts).unwrap();
+            for chunk in [1000, BLOCK, 3 * BLOCK + 1234] {
+                let got = streamed(&y, chunk, kind, &ms);
+                assert_eq!(got.len(), want.len(), "{kind:?}");
+                for (g, w) in got.iter().zip(&want) {
+                    assert_eq!((g.m, g.n), (w.m, w.n), "{kind:?}");
+                    assert!(
+                        (g.var - w.var).abs() <= 1e-12 * w.var,
+                        "{kind:?} m={}: {} vs {}",
+                        g.m,
+                        g.var,
+                        w.var
+                    );
+                    assert_eq!(g.alpha, w.alpha, "{kind:?} m={}", g.m);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_ring_wraps_without_changing_anything() {
+        // Longer than the ring (window + RUN), so every factor's stretches
+        // wrap around it several times.
+        let y = series(2 * RUN + 77_777);
+        let ms = [1, 2, 7, 1000, 4096, 30_000];
+        for kind in [Kind::Overlapping, Kind::Standard, Kind::OverlappingHadamard] {
+            let opts = Options {
+                kind,
+                input: Input::Rate,
+                rate: 1.0,
+                noise: NoiseChoice::Auto,
+                edf: true,
+            };
+            let want = analyze(Array1::from(y.clone()).view(), &ms, &opts).unwrap();
+            let got = streamed(&y, 50_000, kind, &ms);
+            for (g, w) in got.iter().zip(&want) {
+                assert_eq!(g.n, w.n);
+                assert!((g.var - w.var).abs() <= 1e-12 * w.var, "{kind:?} m={}", g.m);
+                assert_eq!(g.alpha, w.alpha);
+            }
+        }
+    }
+
+    #[test]
+    fn window_is_bounded_and_checked() {
+        let y = series(2 * BLOCK);
+        let mut scan = Scan::default();
+        scan.push(&y).unwrap();
+        let phase = scan.finish();
+        assert!(Sweep::new(phase.clone(), Kind::Overlapping, &[1, 1000], 100).is_err());
+        assert!(Sweep::new(phase.clone(), Kind::Modified, &[1], usize::MAX).is_err());
+        let sweep = Sweep::new(phase, Kind::Overlapping, &[1, 2, 4], usize::MAX).unwrap();
+        assert!(sweep.ring.len() <= 9 + RUN);
+    }
+
+    #[test]
+    fn non_finite_sample_is_reported_with_its_global_index() {
+        let mut scan = Scan::default();
+        scan.push(&[1.0, 2.0]).unwrap();
+        match scan.push(&[3.0, f64::NAN]) {
+            Err(Error::NonFinite { index, .. }) => assert_eq!(index, 3),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+/// [`Scan`] of every column of `(n, channels)` chunks, the channels in parallel.
+#[derive(Debug, Clone, Default)]
+pub struct MultiScan {
+    scans: Vec<Scan>,
+}
+
+fn columns(chunk: ndarray::ArrayView2<'_, f64>) -> Vec<Vec<f64>> {
+    chunk.columns().into_iter().map(|c| c.to_vec()).collect()
+}
+
+impl MultiScan {
+    /// Adds the next `(rows, channels)` chunk.
+    pub fn push(&mut self, chunk: ndarray::ArrayView2<'_, f64>) -> Result<(), Error> {
+        use rayon::prelude::*;
+        if self.scans.is_empty() {
+            self.scans = vec![Scan::default(); chunk.ncols()];
+        }
+        if chunk.ncols() != self.scans.len() {
+            return Err(Error::InvalidParameter(format!(
+                "a chunk has {} channels, the first had {}",
+                chunk.ncols(),
+                self.scans.len()
+            )));
+        }
+        let cols = columns(chunk);
+        self.scans
+            .par_iter_mut()
+            .zip(cols.par_iter())
+            .enumerate()
+            .try_for_each(|(c, (s, col))| {
+                s.push(col).map_err(|e| Error::InChannel {
+                    channel: c,
+                    source: Box::new(e),
+                })
+            })
+    }
+
+    /// Samples seen per channel.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.scans.first().map_or(0, Scan::len)
+    }
+
+    /// Whether nothing was seen.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Pass 2 over the same chunks, with `max_window` phase values a channel.
+    pub fn sweep(self, kind: Kind, ms: &[usize], max_window: usize) -> Result<MultiSweep, Error> {
+        let sweeps = self
+            .scans
+            .into_iter()
+            .map(|s| Sweep::new(s.finish(), kind, ms, max_window))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(MultiSweep { sweeps })
+    }
+}
+
+/// [`Sweep`] of every channel.
+#[derive(Debug, Clone)]
+pub struct MultiSweep {
+    sweeps: Vec<Sweep>,
+}
+
+impl MultiSweep {
+    /// Adds the next `(rows, channels)` chunk (the same as pass 1's).
+    pub fn push(&mut self, chunk: ndarray::ArrayView2<'_, f64>) -> Result<(), Error> {
+        use rayon::prelude::*;
+        if chunk.ncols() != self.sweeps.len() {
+            return Err(Error::InvalidParameter(format!(
+                "a chunk has {} channels, pass 1 had {}",
+                chunk.ncols(),
+                self.sweeps.len()
+            )));
+        }
+        let cols = columns(chunk);
+        self.sweeps
+            .par_iter_mut()
+            .zip(cols.par_iter())
+            .try_for_each(|(s, col)| s.push(col))
+    }
+
+    /// Every channel's points (see [`Sweep::finish`]).
+    pub fn finish(
+        self,
+        rate: f64,
+        noise: Option<i32>,
+        edf: bool,
+    ) -> Result<Vec<Vec<Point>>, Error> {
+        self.sweeps
+            .into_iter()
+            .map(|s| s.finish(rate, noise, edf))
+            .collect()
+    }
+}

@@ -1,0 +1,183 @@
+"""Allan deviation of logs too long for memory: two passes over chunks.
+
+:func:`allan_stream` takes a *source*: a function that, each time it is
+called, returns an iterable over the log's rate samples from the start, as
+``(rows, channels)`` chunks. It reads the log twice. Pass 1 keeps one number
+per 16 384 samples (the block sums, which fix the mean and the phase at
+every block start); pass 2 rebuilds the phase block by block, exactly as
+the in-memory :func:`imunoise.allan` does, and sweeps it through a window of
+the last ``d * m_max + 1`` phase values. Memory is that window (8 bytes a
+value a channel) plus a chunk, whatever the log's length; the result equals
+the in-memory one to about 1e-13 relative (only the order of the final
+additions differs), intervals included.
+
+The window needed grows with the longest tau: ``2 m`` values for the Allan
+kinds, ``3 m`` for the Hadamard kinds. Taus whose window would pass
+``max_memory`` are dropped with a warning that says how much they need.
+Streamed kinds: overlapping, standard, hadamard, overlapping_hadamard.
+
+>>> import numpy as np, imunoise
+>>> y = imunoise.simulate(600.0, 100.0, arw=1e-3, seed=2)
+>>> source = lambda: (y[i : i + 7000, None] for i in range(0, y.size, 7000))
+>>> s = imunoise.allan_stream(source, 100.0, taus="octave")
+>>> m = imunoise.allan(y, 100.0, taus="octave")
+>>> bool(np.allclose(s.adev, m.adev, rtol=1e-12, atol=0)), bool((s.alpha == m.alpha).all())
+(True, True)
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from imunoise import _core
+from imunoise.allan import (
+    AllanResult,
+    _check_names,
+    _check_rate,
+    _factors,
+    _noise_alpha,
+    _results,
+)
+from imunoise.errors import InvalidParameterError, ShapeError, TooShortError
+
+__all__ = ["STREAM_KINDS", "allan_stream", "npy_source"]
+
+STREAM_KINDS = ("overlapping", "standard", "hadamard", "overlapping_hadamard")
+
+Source = Callable[[], Iterable[npt.ArrayLike]]
+
+
+def _chunks(source: Source) -> Iterator[npt.NDArray[np.float64]]:
+    for c in source():
+        a = np.asarray(c, dtype=np.float64)
+        if a.ndim == 1:
+            a = a[:, None]
+        if a.ndim != 2:
+            raise ShapeError(f"a chunk has shape {a.shape}; give (rows, channels) chunks")
+        yield a
+
+
+def allan_stream(
+    source: Source,
+    rate: float,
+    *,
+    kind: str = "overlapping",
+    taus: str | npt.ArrayLike = "log",
+    ci: float | None = 0.683,
+    noise: int | str | None = None,
+    max_memory: float = 512e6,
+) -> AllanResult | tuple[AllanResult, ...]:
+    """Allan-family deviation of a chunked rate log, in bounded memory.
+
+    Parameters
+    ----------
+    source : callable
+        ``source()`` returns an iterable of ``(rows, channels)`` (or 1-D)
+        float chunks, the whole log from the start, the same each call.
+    rate : float
+        Sample rate, Hz.
+    kind, taus, ci, noise
+        As for :func:`imunoise.allan` (kinds limited to :data:`STREAM_KINDS`).
+    max_memory : float
+        Bytes the phase window may take, all channels together (default 512 MB).
+
+    Returns
+    -------
+    AllanResult, or a tuple of them when the chunks have several channels.
+
+    """
+    r = _check_rate(rate)
+    _check_names(kind, "rate", ci)
+    if kind not in STREAM_KINDS:
+        raise InvalidParameterError(
+            f"the {kind} variance is not streamed (it needs the whole record); "
+            f"choose one of {', '.join(STREAM_KINDS)} or use imunoise.allan"
+        )
+    alpha = _noise_alpha(noise)
+    acc = _core.AllanStream()
+    channels = 0
+    for c in _chunks(source):
+        channels = c.shape[1]
+        acc.scan(np.ascontiguousarray(c))
+    n = acc.samples()
+    if n < 2:
+        raise TooShortError(f"{n} samples are too few for any Allan variance")
+    factors, explicit = _factors(taus, r, n + 1)
+    d = 3 if "hadamard" in kind else 2
+    window = int(max_memory // (8 * max(channels, 1)))
+    fits = [m for m in factors if d * m + 1 <= window]
+    if len(fits) < len(factors):
+        big = min(m for m in factors if m not in fits)
+        if not fits:
+            raise InvalidParameterError(
+                f"even the shortest tau needs more than max_memory={max_memory:g} bytes"
+            )
+        warnings.warn(
+            f"taus from {big / r:g} s on are dropped: their window of {d} x tau needs "
+            f"{(d * big + 1) * 8 * channels / 1e6:.0f} MB, more than max_memory="
+            f"{max_memory / 1e6:.0f} MB",
+            stacklevel=2,
+        )
+    acc.start(kind, fits, window)
+    seen = 0
+    for c in _chunks(source):
+        acc.sweep(np.ascontiguousarray(c))
+        seen += c.shape[0]
+    if seen != n:
+        raise InvalidParameterError(
+            f"the source gave {seen} samples the second time and {n} the first; "
+            "it must give the same log each time it is called"
+        )
+    raw = acc.finish(r, alpha, ci is not None)
+    if explicit and raw and raw[0][0].size < len(factors):
+        warnings.warn("taus too long for the record were dropped", stacklevel=2)
+    results = _results(raw, kind=kind, rate=r, ci=ci, input_="rate")
+    return results[0] if channels == 1 else tuple(results)
+
+
+def npy_source(
+    path: str | Path, *, columns: list[int] | None = None, rows: int = 1 << 20
+) -> Source:
+    """A source over a ``.npy`` file: ``rows`` rows a chunk, read as needed.
+
+    The file is read with plain reads (not memory-mapped, so the pages read
+    do not stay in the process's memory) and never written; each chunk is
+    converted to float64 with the columns chosen, so memory holds one chunk
+    at a time.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InvalidParameterError(f"{p}: no such file")
+    with p.open("rb") as f:
+        version = np.lib.format.read_magic(f)
+        read_header = (
+            np.lib.format.read_array_header_1_0
+            if version == (1, 0)
+            else np.lib.format.read_array_header_2_0
+        )
+        shape, fortran, dtype = read_header(f)
+        offset = f.tell()
+    if len(shape) not in (1, 2) or fortran or dtype.hasobject:
+        raise ShapeError(
+            f"{p}: a C-ordered numeric array of shape (rows,) or (rows, channels) is needed, "
+            f"not shape {shape}{' in Fortran order' if fortran else ''}"
+        )
+    width = 1 if len(shape) == 1 else int(shape[1])
+    total = int(shape[0])
+
+    def source() -> Iterator[npt.NDArray[np.float64]]:
+        with p.open("rb") as f:
+            f.seek(offset)
+            for i in range(0, total, rows):
+                count = min(rows, total - i)
+                block = np.fromfile(f, dtype=dtype, count=count * width).reshape(count, width)
+                if columns is not None:
+                    block = block[:, columns]
+                yield block.astype(np.float64, copy=False)
+
+    return source
