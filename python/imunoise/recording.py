@@ -212,6 +212,17 @@ def _first(mask: Any) -> int | None:
     return i if mask.size and mask[i] else None
 
 
+def _nonfinite_rows(values: F64, n: int) -> npt.NDArray[np.bool_]:
+    """Rows holding a NaN or an infinity: one pass over row sums, exact where they say so."""
+    if not values.size:
+        return np.zeros(n, dtype=bool)
+    sums = values.sum(axis=1)  # NaN or +-inf wherever a row holds one (or overflows)
+    suspect: npt.NDArray[np.bool_] = ~np.isfinite(sums)
+    if suspect.any():
+        suspect[suspect] = ~np.isfinite(values[suspect]).all(axis=1)
+    return suspect
+
+
 def analyse_timing(
     time: F64,
     values: F64,
@@ -231,7 +242,7 @@ def analyse_timing(
     back = dt < 0
     regular = ~(gap | rep | back)
     dev = dt[regular] - T
-    bad_rows = ~np.isfinite(values).all(axis=1) if values.size else np.zeros(n, dtype=bool)
+    bad_rows = _nonfinite_rows(values, n)
     first_bad = _first(bad_rows)
     bad_channel = None
     if first_bad is not None:

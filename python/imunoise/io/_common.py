@@ -122,6 +122,48 @@ def _kind_of_word(name: str) -> Kind | None:
     return None
 
 
+class Chunked:
+    """A column kept as the blocks a reader parsed (pyarrow's chunks), joined only on demand.
+
+    ``shape`` is ``(n,)``; ``np.asarray(col)`` joins the blocks; :meth:`into`
+    writes ``factor * col`` straight into a column of the output, so a large
+    CSV is copied once, not twice.
+    """
+
+    def __init__(self, chunks: list[F64]) -> None:
+        """Hold ``chunks``, (m_i,) float64 each, in order."""
+        self.chunks = chunks
+        self.shape = (sum(c.shape[0] for c in chunks),)
+
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> F64:
+        """The whole column, (n,) float64."""
+        if len(self.chunks) == 1:
+            return self.chunks[0]
+        if not self.chunks:
+            return np.empty(0, dtype=np.float64)
+        return np.concatenate(self.chunks)
+
+    def every(self, step: int) -> F64:
+        """About every ``step``-th sample (for guessing units from the magnitudes)."""
+        return np.concatenate([c[::step] for c in self.chunks]) if self.chunks else np.empty(0)
+
+    def into(self, out: F64, factor: float) -> None:
+        """``out[:] = factor * column``, block by block (``out`` may be a strided view)."""
+        pos = 0
+        for c in self.chunks:
+            np.multiply(c, factor, out=out[pos : pos + c.shape[0]])
+            pos += c.shape[0]
+
+
+def _full(col: F64 | Chunked) -> F64:
+    return np.asarray(col, dtype=np.float64)
+
+
+def _sample(col: F64 | Chunked, n: int) -> F64:
+    step = max(1, n // 100_000)
+    return col.every(step) if isinstance(col, Chunked) else col[::step]
+
+
 @dataclass
 class Table:
     """What a format module hands to :func:`build`.
@@ -139,7 +181,7 @@ class Table:
     path: str
     format: str
     names: list[str]
-    arrays: list[F64]
+    arrays: list[F64 | Chunked]
     headerless: bool = False
     units: dict[str, str] = field(default_factory=dict)
     kinds: dict[str, Kind] = field(default_factory=dict)
@@ -285,7 +327,7 @@ def _pick(table: Table, columns: Any) -> tuple[int | None, list[_Pick], list[str
     notes: list[str] = []
     if time_index is None and table.headerless and len(table.arrays) > 1:
         taken = {_index(table, r) for r in [*(refs or []), *(mapping or {}).values()]}
-        if 0 not in taken and _looks_like_time(table.arrays[0]):
+        if 0 not in taken and _looks_like_time(_full(table.arrays[0])):
             time_index = 0
             notes.append("column 0 taken as time: it only grows (name the columns to change that)")
     if mapping is not None:
@@ -355,7 +397,8 @@ def _units(
         undeclared = [j for j, p in enumerate(picks) if p.kind == kind and units[j] is None]
         if not undeclared:
             continue
-        sample = np.column_stack([table.arrays[picks[j].index] for j in undeclared])
+        n = table.arrays[0].shape[0]
+        sample = np.column_stack([_sample(table.arrays[picks[j].index], n) for j in undeclared])
         guess, why = guess_unit(kind, sample)
         option = "gyro_units" if kind == "gyro" else "accel_units"
         msg = (
@@ -379,11 +422,15 @@ def _values(
     for j, (p, u) in enumerate(zip(picks, units, strict=True)):
         col = table.arrays[p.index]
         source = table.names[p.index]
-        if u is None:
+        if isinstance(col, Chunked):
+            col.into(values[:, j], 1.0 if u is None else u.factor)
+        elif u is None:
             values[:, j] = col
-            channels.append(Channel(p.name, p.kind, p.unit or "", p.unit or "", source))
         else:
             np.multiply(col, u.factor, out=values[:, j])
+        if u is None:
+            channels.append(Channel(p.name, p.kind, p.unit or "", p.unit or "", source))
+        else:
             channels.append(Channel(p.name, p.kind, si_unit(p.kind), u.name, source))
     names = [c.name for c in channels]
     if len(set(names)) != len(names):
@@ -397,7 +444,7 @@ def _values(
 
 def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]) -> F64:
     """The time column in seconds (its unit given > stated > guessed, warned)."""
-    raw = table.arrays[time_index]
+    raw = _full(table.arrays[time_index])
     bad = ~np.isfinite(raw)
     if bad.any():
         i = int(np.argmax(bad))
@@ -415,7 +462,9 @@ def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]
             f"time unit of column {table.names[time_index]!r}: {tu}, detected from its steps "
             "(the rate nearest 200 Hz); give time_unit= (--time-unit) to say otherwise"
         )
-    return raw * factor if factor != 1.0 else raw.astype(np.float64, copy=True)
+    if factor == 1.0:  # the reader's own array: no copy needed, the Recording freezes it
+        return raw if isinstance(table.arrays[time_index], Chunked) else raw.copy()
+    return raw * factor
 
 
 def _rate(

@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 
 from imunoise.errors import ReadError
-from imunoise.io._common import Table, recognise_time
+from imunoise.io._common import Chunked, Table, recognise_time
 from imunoise.units import parse_unit
 
 if TYPE_CHECKING:
@@ -172,6 +172,13 @@ def _header(
     return names, {}, 1
 
 
+def _chunk(a: pa.Array) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """A float64 block as numpy, without a copy unless it holds nulls (they become NaN)."""
+    if a.null_count == 0:
+        return np.asarray(a.to_numpy(zero_copy_only=True), dtype=np.float64)
+    return np.asarray(a.to_numpy(zero_copy_only=False), dtype=np.float64)
+
+
 def _unique(names: list[str]) -> list[str]:
     seen: dict[str, int] = {}
     out = []
@@ -254,7 +261,9 @@ def read_table(path: Path) -> Table:
     if table.num_rows == 0:
         what = "a header only" if names is not None else "no data lines"
         raise ReadError(f"{path}: {what}, no samples; give a log with samples")
-    arrays = [np.asarray(table.column(c).to_numpy(), dtype=np.float64) for c in include]
+    arrays: list[np.ndarray[Any, Any] | Chunked] = [
+        Chunked([_chunk(a) for a in table.column(c).chunks]) for c in include
+    ]
     units = {n: u for n, u in layout["units"].items() if n in include}
     skip = layout["skip"]
     out = Table(
