@@ -406,7 +406,7 @@ class Recording:
         where = f"{self.source}: " if self.source else ""
         advice = (
             f"{what} needs finite, uniformly spaced samples; read the log with "
-            "fill='interpolate' (--fill interpolate) to mend it, or fill='drop' (--fill drop)"
+            "fill='interpolate' (--fill interpolate) to mend it"
         )
         t = self.timing
         if t.nonfinite:
@@ -415,6 +415,7 @@ class Recording:
             c = self.names.index(t.first_nonfinite_channel or self.names[0])
             v = float(self.values[i, c])
             more = f" ({t.nonfinite} such samples)" if t.nonfinite > 1 else ""
+            advice += ", or fill='drop' (--fill drop) to drop them"
             raise NonFiniteError(
                 f"{where}channel {self.names[c]}: sample {i} is {'NaN' if math.isnan(v) else v} "
                 f"(t = {self.time[i]:.6g} s){more}: {advice}"

@@ -109,9 +109,9 @@ def describe(rec: Recording) -> str:
             f"{_g(d['mean']):>12} {_g(d['std']):>12} {_g(d['min']):>12} {_g(d['max']):>12}  "
             f"{d['source']}"
         )
-    stamps = "from the log" if t.timestamps else "none in the log: k / rate"
+    stamps = "timestamps from the log" if t.timestamps else "no timestamps in the log: k / rate"
     lines += [
-        f"timing:    timestamps {stamps}",
+        f"timing:    {stamps}",
         (
             f"  jitter:    std {t.jitter:.3g} s, max |dt - T| {t.max_jitter:.3g} s "
             f"({100 * t.max_jitter / t.period:.3g} % of T = {t.period:.6g} s)"
