@@ -3,8 +3,9 @@
 Every reader (:func:`imunoise.read`) returns a Recording; every analysis takes
 one (or a plain array). It holds
 
-* ``time``: (n,) float64, seconds, as the log stamped them (or ``k / rate``
-  for a log without timestamps);
+* ``time``: (n,) float64, seconds, as the log stamped them (ROS bags: from
+  the first message, whose epoch time is ``meta["start_time_s"]``), or
+  ``k / rate`` for a log without timestamps;
 * ``values``: (n, k) float64, one column per channel, gyro channels in rad/s,
   accelerometer channels in m/s^2, other channels as they were;
 * ``channels``: k :class:`Channel` records (name such as ``gx`` or ``az``,
@@ -398,7 +399,7 @@ class Recording:
 
         The message names the first problem (sample index, channel, time)
         and the way out: read again with ``fill="interpolate"`` (``--fill
-        interpolate``), or ``fill="drop"``.
+        interpolate``), or, for NaN/Inf samples, ``fill="drop"``.
         """
         problems = self.timing.problems()
         if not problems:
