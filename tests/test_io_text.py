@@ -197,3 +197,11 @@ def test_backwards_timestamps_dropped_on_request(tmp_path: Path) -> None:
 def test_missing_file() -> None:
     with pytest.raises(ReadError, match=r"nothere\.csv: no such file"):
         imunoise.read("nothere.csv")
+
+
+def test_quoted_header_and_fields(tmp_path: Path) -> None:
+    f = tmp_path / "q.csv"
+    f.write_text('"time","gyro_x [rad/s]"\n"0.00","0.5"\n"0.01","0.25"\n"0.02","1e-3"\n')
+    rec = imunoise.read(f)
+    assert rec["gx"].tolist() == [0.5, 0.25, 0.001]
+    assert rec.rate == pytest.approx(100.0)

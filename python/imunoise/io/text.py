@@ -153,6 +153,7 @@ def _sniff(path: Path) -> dict[str, Any]:
         "units": units,
         "skip": skip,
         "trailing": trailing,
+        "quotes": '"' in text,
         "ncols": len(fields),
         "data_lines": len(lines) - (1 if header else 0),
     }
@@ -239,7 +240,11 @@ def read_table(path: Path) -> Table:
     read_opts = pacsv.ReadOptions(
         skip_rows=layout["skip"], column_names=col_names, block_size=1 << 24
     )
-    parse_opts = pacsv.ParseOptions(delimiter=layout["delim"])
+    # Without quotes in the first 64 KiB, the tokenizer need not look for them (faster).
+    quote: str | bool = '"' if layout["quotes"] else False
+    parse_opts = pacsv.ParseOptions(
+        delimiter=layout["delim"], quote_char=quote, double_quote=bool(quote)
+    )
     convert = pacsv.ConvertOptions(
         column_types=dict.fromkeys(col_names, pa.float64()),
         null_values=_NULLS,
