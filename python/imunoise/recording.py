@@ -6,7 +6,8 @@ one (or a plain array). It holds
 * ``time``: (n,) float64, seconds, as the log stamped them (ROS bags: from
   the first message, whose epoch time is ``meta["start_time_s"]``), or
   ``k / rate`` for a log without timestamps;
-* ``values``: (n, k) float64, one column per channel, gyro channels in rad/s,
+* ``values``: (n, k) float64, one column per channel (as read, each column is
+  contiguous: column-major), gyro channels in rad/s,
   accelerometer channels in m/s^2, other channels as they were;
 * ``channels``: k :class:`Channel` records (name such as ``gx`` or ``az``,
   sensor kind, the unit held, the unit the log was written in, where in the

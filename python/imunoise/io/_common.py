@@ -417,7 +417,7 @@ def _values(
 ) -> tuple[F64, list[Channel]]:
     """The (n, k) SI samples and their channels."""
     n = table.arrays[0].shape[0]
-    values = np.empty((n, len(picks)), dtype=np.float64)
+    values = np.empty((n, len(picks)), dtype=np.float64, order="F")  # each channel contiguous
     channels = []
     for j, (p, u) in enumerate(zip(picks, units, strict=True)):
         col = table.arrays[p.index]
