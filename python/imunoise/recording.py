@@ -234,11 +234,16 @@ def analyse_timing(
     rate_source: str,
     timestamps: bool,
     actions: Sequence[str] = (),
+    dt: F64 | None = None,
 ) -> Timing:
-    """The :class:`Timing` of ``time`` ((n,), s) and ``values`` ((n, k)) at nominal ``rate`` Hz."""
+    """The :class:`Timing` of ``time`` ((n,), s) and ``values`` ((n, k)) at nominal ``rate`` Hz.
+
+    ``dt``: ``np.diff(time)`` when the caller has it already.
+    """
     n = int(time.shape[0])
     T = 1.0 / rate
-    dt = np.diff(time)
+    if dt is None:
+        dt = np.diff(time)
     gap = dt > GAP_FACTOR * T
     rep = dt == 0
     back = dt < 0

@@ -467,11 +467,9 @@ def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]
     return raw * factor
 
 
-def _rate(
-    table: Table, time: F64 | None, rate: float | None, notes: list[str]
-) -> tuple[float, str]:
+def _rate(table: Table, dt: F64 | None, rate: float | None, notes: list[str]) -> tuple[float, str]:
     """(nominal rate, where it came from): given > stated in the file > median step."""
-    if time is None:
+    if dt is None:
         if rate is not None:
             return rate, "given"
         if table.rate is not None:
@@ -480,7 +478,6 @@ def _rate(
             f"{table.path}: no timestamps and no rate in the file; give the sample rate "
             "with rate= (--rate HZ)"
         )
-    dt = np.diff(time)
     pos = dt[dt > 0]
     median = float(np.median(pos)) if pos.size else math.nan
     if rate is not None:
@@ -502,8 +499,8 @@ def _rate(
     return float(f"{1.0 / median:.9g}"), "timestamps"  # no float noise in the rate
 
 
-def _refuse_backward(table: Table, time: F64) -> None:
-    back = np.diff(time) < 0
+def _refuse_backward(table: Table, time: F64, dt: F64) -> None:
+    back = dt < 0
     if back.any():
         i = int(np.argmax(back))
         raise TimestampError(
@@ -541,15 +538,17 @@ def build(
         )
     values, channels = _values(table, picks, _units(table, picks, given, notes))
     stamps = None if time_index is None else _time(table, time_index, time_unit, notes)
-    nominal, rate_source = _rate(table, stamps, rate, notes)
-    if stamps is None:
+    dt = None if stamps is None else np.diff(stamps)  # once, for the rate, checks and report
+    nominal, rate_source = _rate(table, dt, rate, notes)
+    if stamps is None or dt is None:
         time = np.arange(values.shape[0], dtype=np.float64) / nominal
     else:
         time = stamps
         if fill == "keep":
-            _refuse_backward(table, time)
+            _refuse_backward(table, time, dt)
     actions: list[str] = []
     if fill != "keep":
+        dt = None
         time, values, actions = fill_samples(time, values, nominal, fill, table.where)
         if time.shape[0] == 0:
             raise ReadError(f"{table.path}: no sample left after fill={fill!r}")
@@ -562,6 +561,7 @@ def build(
         rate_source=rate_source,
         timestamps=stamps is not None,
         actions=actions,
+        dt=dt,
     )
     meta = dict(table.meta)
     if time_index is not None:
