@@ -3,9 +3,11 @@
 Every reader (:func:`imunoise.read`) returns a Recording; every analysis takes
 one (or a plain array). It holds
 
-* ``time``: (n,) float64, seconds, as the log stamped them (or ``k / rate``
-  for a log without timestamps);
-* ``values``: (n, k) float64, one column per channel, gyro channels in rad/s,
+* ``time``: (n,) float64, seconds, as the log stamped them (ROS bags: from
+  the first message, whose epoch time is ``meta["start_time_s"]``), or
+  ``k / rate`` for a log without timestamps;
+* ``values``: (n, k) float64, one column per channel (as read, each column is
+  contiguous: column-major), gyro channels in rad/s,
   accelerometer channels in m/s^2, other channels as they were;
 * ``channels``: k :class:`Channel` records (name such as ``gx`` or ``az``,
   sensor kind, the unit held, the unit the log was written in, where in the
@@ -212,6 +214,17 @@ def _first(mask: Any) -> int | None:
     return i if mask.size and mask[i] else None
 
 
+def _nonfinite_rows(values: F64, n: int) -> npt.NDArray[np.bool_]:
+    """Rows holding a NaN or an infinity: one pass over row sums, exact where they say so."""
+    if not values.size:
+        return np.zeros(n, dtype=bool)
+    sums = values.sum(axis=1)  # NaN or +-inf wherever a row holds one (or overflows)
+    suspect: npt.NDArray[np.bool_] = ~np.isfinite(sums)
+    if suspect.any():
+        suspect[suspect] = ~np.isfinite(values[suspect]).all(axis=1)
+    return suspect
+
+
 def analyse_timing(
     time: F64,
     values: F64,
@@ -221,17 +234,22 @@ def analyse_timing(
     rate_source: str,
     timestamps: bool,
     actions: Sequence[str] = (),
+    dt: F64 | None = None,
 ) -> Timing:
-    """The :class:`Timing` of ``time`` ((n,), s) and ``values`` ((n, k)) at nominal ``rate`` Hz."""
+    """The :class:`Timing` of ``time`` ((n,), s) and ``values`` ((n, k)) at nominal ``rate`` Hz.
+
+    ``dt``: ``np.diff(time)`` when the caller has it already.
+    """
     n = int(time.shape[0])
     T = 1.0 / rate
-    dt = np.diff(time)
+    if dt is None:
+        dt = np.diff(time)
     gap = dt > GAP_FACTOR * T
     rep = dt == 0
     back = dt < 0
     regular = ~(gap | rep | back)
     dev = dt[regular] - T
-    bad_rows = ~np.isfinite(values).all(axis=1) if values.size else np.zeros(n, dtype=bool)
+    bad_rows = _nonfinite_rows(values, n)
     first_bad = _first(bad_rows)
     bad_channel = None
     if first_bad is not None:
@@ -387,7 +405,7 @@ class Recording:
 
         The message names the first problem (sample index, channel, time)
         and the way out: read again with ``fill="interpolate"`` (``--fill
-        interpolate``), or ``fill="drop"``.
+        interpolate``), or, for NaN/Inf samples, ``fill="drop"``.
         """
         problems = self.timing.problems()
         if not problems:
@@ -395,7 +413,7 @@ class Recording:
         where = f"{self.source}: " if self.source else ""
         advice = (
             f"{what} needs finite, uniformly spaced samples; read the log with "
-            "fill='interpolate' (--fill interpolate) to mend it, or fill='drop' (--fill drop)"
+            "fill='interpolate' (--fill interpolate) to mend it"
         )
         t = self.timing
         if t.nonfinite:
@@ -404,6 +422,7 @@ class Recording:
             c = self.names.index(t.first_nonfinite_channel or self.names[0])
             v = float(self.values[i, c])
             more = f" ({t.nonfinite} such samples)" if t.nonfinite > 1 else ""
+            advice += ", or fill='drop' (--fill drop) to drop them"
             raise NonFiniteError(
                 f"{where}channel {self.names[c]}: sample {i} is {'NaN' if math.isnan(v) else v} "
                 f"(t = {self.time[i]:.6g} s){more}: {advice}"

@@ -29,7 +29,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 
 from imunoise.errors import ReadError
-from imunoise.io._common import Table, recognise_time
+from imunoise.io._common import Chunked, Table, recognise_time
 from imunoise.units import parse_unit
 
 if TYPE_CHECKING:
@@ -153,6 +153,7 @@ def _sniff(path: Path) -> dict[str, Any]:
         "units": units,
         "skip": skip,
         "trailing": trailing,
+        "quotes": '"' in text,
         "ncols": len(fields),
         "data_lines": len(lines) - (1 if header else 0),
     }
@@ -170,6 +171,13 @@ def _header(
         if not all(_is_number(x) for x in second if x):
             return names, {n: u for n, u in zip(names, second, strict=False) if u}, 2
     return names, {}, 1
+
+
+def _chunk(a: pa.Array) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """A float64 block as numpy, without a copy unless it holds nulls (they become NaN)."""
+    if a.null_count == 0:
+        return np.asarray(a.to_numpy(zero_copy_only=True), dtype=np.float64)
+    return np.asarray(a.to_numpy(zero_copy_only=False), dtype=np.float64)
 
 
 def _unique(names: list[str]) -> list[str]:
@@ -232,7 +240,11 @@ def read_table(path: Path) -> Table:
     read_opts = pacsv.ReadOptions(
         skip_rows=layout["skip"], column_names=col_names, block_size=1 << 24
     )
-    parse_opts = pacsv.ParseOptions(delimiter=layout["delim"])
+    # Without quotes in the first 64 KiB, the tokenizer need not look for them (faster).
+    quote: str | bool = '"' if layout["quotes"] else False
+    parse_opts = pacsv.ParseOptions(
+        delimiter=layout["delim"], quote_char=quote, double_quote=bool(quote)
+    )
     convert = pacsv.ConvertOptions(
         column_types=dict.fromkeys(col_names, pa.float64()),
         null_values=_NULLS,
@@ -254,7 +266,9 @@ def read_table(path: Path) -> Table:
     if table.num_rows == 0:
         what = "a header only" if names is not None else "no data lines"
         raise ReadError(f"{path}: {what}, no samples; give a log with samples")
-    arrays = [np.asarray(table.column(c).to_numpy(), dtype=np.float64) for c in include]
+    arrays: list[np.ndarray[Any, Any] | Chunked] = [
+        Chunked([_chunk(a) for a in table.column(c).chunks]) for c in include
+    ]
     units = {n: u for n, u in layout["units"].items() if n in include}
     skip = layout["skip"]
     out = Table(
