@@ -36,7 +36,18 @@ def test_python_tour_runs() -> None:
 
 @pytest.mark.parametrize(
     "name",
-    ["imunoise", "imunoise.allan", "imunoise.errors", "imunoise.simulate", "imunoise.statespace"],
+    [
+        "imunoise",
+        "imunoise.allan",
+        "imunoise.errors",
+        "imunoise.simulate",
+        "imunoise.statespace",
+        "imunoise.preprocess",
+        "imunoise.diagnostics",
+        "imunoise.timeseries",
+        "imunoise.report.model_plots",
+        "imunoise._series",
+    ],
 )
 def test_docstring_examples(name: str) -> None:
     module = importlib.import_module(name)

@@ -6,6 +6,10 @@ The public API:
   with confidence intervals, computed in the Rust core.
 * :mod:`imunoise.simulate`: synthetic gyros with known noise terms.
 * :class:`StateSpace`: the linear Gaussian model the filters take.
+* :mod:`imunoise.preprocess`, :mod:`imunoise.diagnostics`,
+  :mod:`imunoise.timeseries`: the study's identification steps (outliers,
+  bias, trend, periodicity; stationarity, normality, whiteness; ACF/PACF,
+  AR/ARMA fits and the state space built from them).
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -17,7 +21,7 @@ The public API:
 
 from __future__ import annotations
 
-from imunoise import simulate
+from imunoise import diagnostics, preprocess, simulate, timeseries
 from imunoise._core import __version__
 from imunoise.allan import KINDS, NOISE_TYPES, AllanResult, allan
 from imunoise.errors import (
@@ -43,5 +47,8 @@ __all__ = [
     "TooShortError",
     "__version__",
     "allan",
+    "diagnostics",
+    "preprocess",
     "simulate",
+    "timeseries",
 ]

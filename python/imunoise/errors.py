@@ -17,6 +17,8 @@ sample 1 is NaN: Allan analysis needs finite samples; drop or interpolate non-fi
 from __future__ import annotations
 
 __all__ = [
+    "ConstantSeriesError",
+    "FitError",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
@@ -48,3 +50,11 @@ class InvalidParameterError(InputError):
 
 class ShapeError(InputError):
     """An array has the wrong number of dimensions or the wrong length."""
+
+
+class ConstantSeriesError(InputError):
+    """The series does not vary (zero spread), so nothing can be estimated from it."""
+
+
+class FitError(InputError):
+    """A model cannot be fitted to these data (the order, or the data, do not allow it)."""
