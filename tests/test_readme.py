@@ -47,6 +47,16 @@ def test_python_tour_runs() -> None:
         "imunoise.timeseries",
         "imunoise.report.model_plots",
         "imunoise._series",
+        "imunoise.recording",
+        "imunoise.units",
+        "imunoise.io",
+        "imunoise.io._common",
+        "imunoise.io.text",
+        "imunoise.io.numpy_files",
+        "imunoise.io.matlab",
+        "imunoise.io.parquet",
+        "imunoise.io.rosbag",
+        "imunoise.io.rdata_files",
     ],
 )
 def test_docstring_examples(name: str) -> None:

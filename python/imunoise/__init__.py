@@ -10,6 +10,8 @@ The public API:
   :mod:`imunoise.timeseries`: the study's identification steps (outliers,
   bias, trend, periodicity; stationarity, normality, whiteness; ACF/PACF,
   AR/ARMA fits and the state space built from them).
+* :func:`read` and :class:`Recording`: any IMU log (CSV, NumPy, MATLAB,
+  Parquet, ROS bags, PX4 ULog, R) as time, SI samples and a timing report.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -32,16 +34,20 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.io import read
+from imunoise.recording import Channel, Recording
 from imunoise.statespace import StateSpace
 
 __all__ = [
     "KINDS",
     "NOISE_TYPES",
     "AllanResult",
+    "Channel",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
     "NonFiniteError",
+    "Recording",
     "ShapeError",
     "StateSpace",
     "TooShortError",
@@ -49,6 +55,7 @@ __all__ = [
     "allan",
     "diagnostics",
     "preprocess",
+    "read",
     "simulate",
     "timeseries",
 ]

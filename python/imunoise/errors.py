@@ -18,13 +18,20 @@ from __future__ import annotations
 
 __all__ = [
     "ConstantSeriesError",
+    "CorruptFileError",
     "FitError",
+    "GuessWarning",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
+    "MissingDataError",
     "NonFiniteError",
+    "NonUniformError",
+    "ReadError",
     "ShapeError",
+    "TimestampError",
     "TooShortError",
+    "UnsupportedFormatError",
 ]
 
 
@@ -58,3 +65,29 @@ class ConstantSeriesError(InputError):
 
 class FitError(InputError):
     """A model cannot be fitted to these data (the order, or the data, do not allow it)."""
+class ReadError(InputError):
+    """A log cannot be read: missing, empty, not a table of numbers (names file and place)."""
+
+
+class CorruptFileError(ReadError):
+    """A log is truncated or damaged (a bag, ULog, MAT or Parquet file that does not parse)."""
+
+
+class UnsupportedFormatError(ReadError):
+    """A file whose format imunoise does not read (the message lists those it does)."""
+
+
+class MissingDataError(ReadError):
+    """A topic, column, variable or field asked for is absent (the message lists those there)."""
+
+
+class TimestampError(ReadError):
+    """Timestamps go backwards (the message names the row and the way out)."""
+
+
+class NonUniformError(InputError):
+    """An analysis that needs uniform sampling was given gaps, repeats or jitter."""
+
+
+class GuessWarning(UserWarning):
+    """imunoise guessed something the file did not say (a unit, a time unit, channel names)."""
