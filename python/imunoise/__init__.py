@@ -6,6 +6,10 @@ The public API:
   with confidence intervals, computed in the Rust core.
 * :func:`simulate`: synthetic sensors with known noise terms (Rust core).
 * :class:`StateSpace`: the linear Gaussian model the filters take.
+* :mod:`imunoise.preprocess`, :mod:`imunoise.diagnostics`,
+  :mod:`imunoise.timeseries`: the study's identification steps (outliers,
+  bias, trend, periodicity; stationarity, normality, whiteness; ACF/PACF,
+  AR/ARMA fits and the state space built from them).
 * :func:`read` and :class:`Recording`: any IMU log (CSV, NumPy, MATLAB,
   Parquet, ROS bags, PX4 ULog, R) as time, SI samples and a timing report.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
@@ -19,6 +23,7 @@ The public API:
 
 from __future__ import annotations
 
+from imunoise import diagnostics, preprocess, timeseries
 from imunoise._core import __version__
 from imunoise.allan import KINDS, NOISE_TYPES, AllanResult, allan
 from imunoise.errors import (
@@ -54,8 +59,11 @@ __all__ = [
     "__version__",
     "allan",
     "allan_stream",
+    "diagnostics",
     "identify",
+    "preprocess",
     "read",
     "simulate",
     "study_gyro",
+    "timeseries",
 ]

@@ -17,7 +17,9 @@ sample 1 is NaN: Allan analysis needs finite samples; drop or interpolate non-fi
 from __future__ import annotations
 
 __all__ = [
+    "ConstantSeriesError",
     "CorruptFileError",
+    "FitError",
     "GuessWarning",
     "ImunoiseError",
     "InputError",
@@ -57,6 +59,12 @@ class ShapeError(InputError):
     """An array has the wrong number of dimensions or the wrong length."""
 
 
+class ConstantSeriesError(InputError):
+    """The series does not vary (zero spread), so nothing can be estimated from it."""
+
+
+class FitError(InputError):
+    """A model cannot be fitted to these data (the order, or the data, do not allow it)."""
 class ReadError(InputError):
     """A log cannot be read: missing, empty, not a table of numbers (names file and place)."""
 
