@@ -10,6 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# Property tests draw their examples deterministically: CI runs the same
+# examples every time, so a run cannot fail by the luck of the draw.
+settings.register_profile("imunoise", derandomize=True, deadline=None)
+settings.load_profile("imunoise")
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 ALLAN_REF = SHARED / "allan_reference"

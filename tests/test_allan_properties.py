@@ -45,7 +45,7 @@ def test_offset_changes_nothing(y: np.ndarray, offset: float, kind: str) -> None
     np.testing.assert_allclose(b.adev, a.adev, rtol=1e-7, atol=1e-9 * scale)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), sigma=st.floats(1e-4, 1e2))
 def test_white_rate_noise_slope_is_minus_half(seed: int, sigma: float) -> None:
     y = sigma * np.random.default_rng(seed).standard_normal(200_000)
@@ -58,16 +58,18 @@ def test_white_rate_noise_slope_is_minus_half(seed: int, sigma: float) -> None:
     np.testing.assert_allclose(r.adev[:2], sigma / np.sqrt(100.0 * r.tau[:2]), rtol=0.02)
 
 
-@settings(max_examples=10, deadline=None)
+@settings(max_examples=10, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), k=st.floats(1e-5, 1e1))
 def test_rate_random_walk_slope_is_plus_half(seed: int, k: float) -> None:
     rate = 100.0
     y = np.cumsum(k / np.sqrt(rate) * np.random.default_rng(seed).standard_normal(200_000))
     r = imunoise.allan(y, rate, taus=[1.0, 10.0, 100.0])
     slope = np.polyfit(np.log(r.tau), np.log(r.adev), 1)[0]
-    # RRW intervals at m = 1e4 on 2e5 samples: ~ +-18 %; the slope over two
-    # decades stays within 0.12 at > 3 sigma.
-    assert abs(slope - 0.5) < 0.12, slope
+    # RRW intervals at m = 1e4 on 2e5 samples are about -18 % / +39 % (one
+    # sigma, VECTORS.md section 8): over two decades the slope's standard
+    # deviation is about 0.06, so 0.25 is 4 sigma. (Examples are drawn
+    # deterministically, so CI runs the same ones every time.)
+    assert abs(slope - 0.5) < 0.25, slope
 
 
 def test_monte_carlo_mean_matches_exact_expectation() -> None:

@@ -44,7 +44,7 @@ def test_fit_recovers_each_term_inside_its_interval(runs: list[imunoise.AllanRes
                 continue
             covered[k] += t.ci_si[0] <= v <= t.ci_si[1]
     # Measured coverage of the nominal 95 % intervals over 30 seeds:
-    # N 100 %, B 83 %, K 60 % (K is biased low where B and K overlap).
+    # N 100 %, B 87 %, K 60 % (K is biased low where B and K overlap).
     # Over 12 seeds require 10, 7 and 4 hits: bounds that those coverages
     # pass with probability 0.9 or more, and a coverage of 50 % (N), 30 %
     # (B) or 10 % (K) with at most 0.02.
@@ -63,11 +63,11 @@ def test_fit_beats_the_slope_method(runs: list[imunoise.AllanResult]) -> None:
     rmse = {
         meth: {k: math.sqrt(np.mean(np.square(e))) for k, e in d.items()} for meth, d in err.items()
     }
-    # Measured over 30 seeds: RMSE of B 22 % against 48 % (the slope
-    # method reads B at the minimum, still lifted by the white noise); of
-    # N 0.7 % against 0.3 % (the fit gives the short taus less say).
-    assert rmse["fit"]["B"] < 0.75 * rmse["slopes"]["B"]
-    assert rmse["fit"]["B"] < 0.35
+    # Measured over 30 seeds: RMSE of B 10 % against 48 % (the slope
+    # method reads B at the minimum, still lifted by the white noise), of
+    # K 20 % against 29 %, of N 0.3 % for both.
+    assert rmse["fit"]["B"] < 0.5 * rmse["slopes"]["B"]
+    assert rmse["fit"]["B"] < 0.2
     assert rmse["fit"]["N"] < 0.015
     assert rmse["fit"]["K"] < 0.45
 
