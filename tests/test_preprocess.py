@@ -12,7 +12,6 @@ from scipy import optimize, stats
 from scipy.signal import lfilter
 
 from imunoise import preprocess as pp
-from imunoise.simulate import simulate
 from imunoise.errors import (
     ConstantSeriesError,
     InvalidParameterError,
@@ -20,6 +19,7 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.simulate import simulate
 
 RATE = 100.0
 
