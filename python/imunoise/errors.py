@@ -18,11 +18,13 @@ from __future__ import annotations
 
 __all__ = [
     "CorruptFileError",
+    "DatabaseMismatchError",
     "GuessWarning",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
     "MissingDataError",
+    "MixedRasterError",
     "NonFiniteError",
     "NonUniformError",
     "ReadError",
@@ -71,6 +73,18 @@ class UnsupportedFormatError(ReadError):
 
 class MissingDataError(ReadError):
     """A topic, column, variable or field asked for is absent (the message lists those there)."""
+
+
+class MixedRasterError(ReadError):
+    """Channels asked for are sampled on different rasters (MDF groups, CAN frames at other rates).
+
+    The message lists each channel's raster and the way out: one raster at a
+    time, or ``raster=`` (``--raster``) to resample onto one.
+    """
+
+
+class DatabaseMismatchError(MissingDataError):
+    """A CAN database (DBC, ARXML, KCD) does not describe the frames of the log it is given."""
 
 
 class TimestampError(ReadError):

@@ -4,7 +4,10 @@ Prints the format, the topics or columns of the file, the channels read
 (their unit in the file and in imunoise, mean, standard deviation, range),
 the number of samples, duration and rate, and the timing report: jitter,
 gaps, repeated and backward timestamps, NaN/Inf samples, and what --fill
-did. ``--json PATH`` also writes all of it as JSON.
+did. For an MDF file it lists the channel groups (raster, samples,
+channels with units and conversions); for a CAN log the ids (frames, rate,
+and with ``--dbc`` the message and the signals it decodes), even when no
+channel is chosen yet. ``--json PATH`` also writes all of it as JSON.
 """
 
 from __future__ import annotations
@@ -17,9 +20,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from imunoise.cli.reader_options import add_reader_options, read_log
+from imunoise.errors import MissingDataError, MixedRasterError
+from imunoise.io import detect
 from imunoise.report.files import write_json
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from imunoise.recording import Recording
 
 __all__ = ["add_parser", "channel_stats", "describe", "run"]
@@ -33,7 +40,10 @@ def add_parser(sub: Any) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("file", help="the log (CSV, .npy/.npz, .mat, Parquet, ROS bag, .ulg, .rda)")
+    p.add_argument(
+        "file",
+        help="the log (CSV, .npy/.npz, .mat, Parquet, ROS bag, .ulg, .rda, MDF, CAN log)",
+    )
     add_reader_options(p)
     p.add_argument("--json", type=Path, help="also write the report as JSON here")
     p.set_defaults(run=run)
@@ -66,6 +76,19 @@ def _g(v: float | None) -> str:
     return "-" if v is None else f"{v:.6g}"
 
 
+def _bench_lines(meta: Mapping[str, Any]) -> list[str]:
+    """The MDF channel groups or the CAN ids of the file, when it is one of those."""
+    if "groups" in meta:
+        from imunoise.io.mdf import inventory_lines  # noqa: PLC0415  (asammdf when needed)
+
+        return inventory_lines(meta)
+    if "can_ids" in meta:
+        from imunoise.io.can import inventory_lines as can_lines  # noqa: PLC0415
+
+        return can_lines(meta)
+    return []
+
+
 def describe(rec: Recording) -> str:
     """The report ``imunoise info`` prints."""
     t = rec.timing
@@ -90,6 +113,7 @@ def describe(rec: Recording) -> str:
         )
     if "object" in meta:
         lines.append(f"object:    {meta['object']} (of {', '.join(meta['objects'])})")
+    lines += _bench_lines(meta)
     if "time_column" in meta:
         lines.append(f"time:      column {meta['time_column']!r}")
     mean = f"; mean {t.mean_rate:.6g} Hz" if math.isfinite(t.mean_rate) else ""
@@ -141,9 +165,45 @@ def describe(rec: Recording) -> str:
     return "\n".join(lines)
 
 
+def _inventory_only(args: argparse.Namespace, error: Exception) -> int:
+    """What an MDF file or CAN log holds when no channel of it is chosen (or can be)."""
+    fmt = args.format or detect(args.file)
+    if fmt == "mdf":
+        from imunoise.io import mdf  # noqa: PLC0415
+
+        inv = mdf.inventory(Path(args.file))
+        lines = mdf.inventory_lines(inv)
+    else:
+        from imunoise.io import can  # noqa: PLC0415
+
+        inv = can.inventory(Path(args.file), args.dbc)
+        lines = can.inventory_lines(inv)
+    print(f"file:      {args.file}\nformat:    {fmt}")
+    print("\n".join(lines))
+    print(f"channels:  none read: {error}")
+    if args.json:
+        write_json(args.json, {"source": str(args.file), "format": fmt, **inv})
+        print(f"\nwrote {args.json}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Read the log and print what it holds; write JSON when asked."""
-    rec = read_log(args)
+    chosen = args.columns or getattr(args, "signals", None)
+    try:
+        rec = read_log(args)
+    except (MissingDataError, MixedRasterError) as e:
+        if (
+            chosen
+            or args.format not in (None, "mdf", "can")
+            or detect(args.file)
+            not in (
+                "mdf",
+                "can",
+            )
+        ):
+            raise
+        return _inventory_only(args, e)
     print(describe(rec))
     if args.json:
         doc = rec.to_dict()

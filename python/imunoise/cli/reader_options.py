@@ -1,8 +1,9 @@
 """The reader options every command that takes a log shares, and reading the log with them.
 
 ``add_reader_options(parser)`` adds ``--format``, ``--rate``, ``--topic``,
-``--columns``, ``--gyro-units``, ``--accel-units``, ``--time-unit`` and
-``--fill``; ``read_log(args)`` calls :func:`imunoise.read` with them and
+``--columns``, ``--gyro-units``, ``--accel-units``, ``--time-unit``,
+``--fill``, and for MDF files and CAN logs ``--raster``, ``--dbc`` and
+``--signals``; ``read_log(args)`` calls :func:`imunoise.read` with them and
 prints each guess the reader made as one ``warning:`` line on stderr.
 """
 
@@ -57,6 +58,20 @@ def add_reader_options(p: Any, *, rate_help: str | None = None) -> None:
         help="keep the samples as they are (default), interpolate over NaN, gaps and jitter "
         "onto a uniform grid, or drop bad samples",
     )
+    g.add_argument(
+        "--raster",
+        metavar="SECONDS|CHANNEL",
+        help="MDF/CAN: resample channels of different rasters linearly onto one: a period in "
+        "s, or the channel (signal) whose raster to use (default: refuse mixed rasters)",
+    )
+    g.add_argument(
+        "--dbc", metavar="FILE", help="CAN logs: the database (DBC, ARXML, KCD) to decode with"
+    )
+    g.add_argument(
+        "--signals",
+        metavar="NAMES",
+        help="CAN logs: the signals to decode, 'YawRate,AccelX' (MESSAGE.SIGNAL where ambiguous)",
+    )
 
 
 def read_log(args: argparse.Namespace, path: str | None = None) -> Recording:
@@ -73,6 +88,9 @@ def read_log(args: argparse.Namespace, path: str | None = None) -> Recording:
             accel_units=args.accel_units,
             time_unit=args.time_unit,
             fill=args.fill,
+            raster=getattr(args, "raster", None),
+            dbc=getattr(args, "dbc", None),
+            signals=getattr(args, "signals", None),
         )
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)

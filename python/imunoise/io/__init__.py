@@ -11,10 +11,15 @@ ROS 1 bag               ``#ROSBAG V2.0``                       :mod:`.rosbag`
 ROS 2 bag               folder with metadata.yaml, .db3, .mcap :mod:`.rosbag`
 PX4 ULog                ``ULog`` signature                     :mod:`.ulog` (pyulog)
 R ``.rda``/``.rds``      extension, or ``RDX2``/``RDX3``         :mod:`.rdata_files`
+ASAM MDF 3/4            ``MDF     ``, ``.mf4``/``.mdf``          :mod:`.mdf` (asammdf)
+CAN log + database      ``LOGG``, ``.asc``/``.blf``/``.trc``/     :mod:`.can` (python-can,
+                        candump ``.log``                       cantools)
 ======================  =====================================  ======================
 
-MDF4 measurement files and CAN logs (ASC, BLF) are recognised and refused
-with a message saying so: no reader for them yet.
+MDF channels come from channel groups on their own rasters, CAN signals
+from frames at their own rates: ``raster=`` resamples channels of several
+rasters onto one (refused otherwise); a CAN log needs ``dbc=`` (and
+``signals=``) to be decoded.
 
 >>> import tempfile, pathlib, numpy as np, imunoise
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "gyro.npy"
@@ -42,11 +47,24 @@ if TYPE_CHECKING:
 
 __all__ = ["FORMATS", "detect", "parse_columns", "read"]
 
-FORMATS = ("text", "npy", "npz", "mat", "parquet", "rosbag1", "rosbag2", "ulog", "rdata")
+FORMATS = (
+    "text",
+    "npy",
+    "npz",
+    "mat",
+    "parquet",
+    "rosbag1",
+    "rosbag2",
+    "ulog",
+    "rdata",
+    "mdf",
+    "can",
+)
 
 _SUPPORTED = (
     "CSV/TSV/whitespace text, .npy, .npz, MATLAB .mat (v5, v7.3), Parquet, "
-    "ROS 1 .bag, ROS 2 bags (sqlite3, MCAP), PX4 .ulg, R .rda/.rds"
+    "ROS 1 .bag, ROS 2 bags (sqlite3, MCAP), PX4 .ulg, R .rda/.rds, MDF 3/4 (.mf4, .mdf, .dat), "
+    "CAN logs with a DBC (.asc, .blf, .trc, candump .log)"
 )
 
 
@@ -63,6 +81,9 @@ _MAGIC = (
     (b"RDX3", "rdata"),
     (b"RDA2", "rdata"),
     (b"RDA3", "rdata"),
+    (b"MDF     ", "mdf"),
+    (b"UnFinMF ", "mdf"),
+    (b"LOGG", "can"),
 )
 _EXTENSIONS = {
     ".bag": "rosbag1",
@@ -77,6 +98,11 @@ _EXTENSIONS = {
     ".rda": "rdata",
     ".rdata": "rdata",
     ".rds": "rdata",
+    ".mf4": "mdf",
+    ".mdf": "mdf",
+    ".asc": "can",
+    ".blf": "can",
+    ".trc": "can",
 }
 _MODULES = {
     "text": "text",
@@ -88,28 +114,22 @@ _MODULES = {
     "rosbag2": "rosbag",
     "ulog": "ulog",
     "rdata": "rdata_files",
+    "mdf": "mdf",
+    "can": "can",
 }
 
 
-def _refuse_unsupported(p: Path, head: bytes) -> None:
-    ext = p.suffix.lower()
-    if head.startswith(b"MDF ") or ext in (".mf4", ".mdf"):
-        raise UnsupportedFormatError(
-            f"{p}: an MDF measurement file; imunoise does not read MDF yet: export the IMU "
-            f"channels to CSV or MATLAB (formats read: {_SUPPORTED})"
-        )
-    if ext in (".asc", ".blf", ".trc") or head.startswith(b"LOGG"):
-        raise UnsupportedFormatError(
-            f"{p}: a CAN bus log; imunoise does not decode CAN frames yet: export the IMU "
-            f"signals to CSV (formats read: {_SUPPORTED})"
-        )
+def _is_candump(head: bytes) -> bool:
+    from imunoise.io.can import is_candump  # noqa: PLC0415  (python-can loads when needed)
+
+    return is_candump(head)
 
 
 def detect(path: str | os.PathLike[str]) -> str:
     """The format of ``path`` (one of :data:`FORMATS`), from its content, then its extension.
 
-    Raises :class:`~imunoise.errors.UnsupportedFormatError` for a file of a
-    known but unread kind (MDF, CAN logs) or a binary file of no known kind.
+    Raises :class:`~imunoise.errors.UnsupportedFormatError` for a binary
+    file of no known kind.
     """
     p = Path(path)
     if p.is_dir():
@@ -122,13 +142,14 @@ def detect(path: str | os.PathLike[str]) -> str:
         head = f.read(1024)
     if not head:
         raise ReadError(f"{p}: empty file (no samples); give a log with samples")
-    _refuse_unsupported(p, head)
     for magic, fmt in _MAGIC:
         if head.startswith(magic) or (fmt == "mat" and head[512:].startswith(magic)):
             return fmt
     ext = p.suffix.lower()
     if head.startswith(b"PK\x03\x04") and ext in (".npz", ""):
         return "npz"
+    if ext == ".log" and _is_candump(head):
+        return "can"
     if ext in _EXTENSIONS:
         return _EXTENSIONS[ext]
     if b"\x00" in head:
@@ -147,6 +168,22 @@ def _table(p: Path, fmt: str, topic: str | None) -> Table:
     return table
 
 
+def _check_bench_options(
+    fmt: str,
+    raster: float | str | None,
+    dbc: str | os.PathLike[str] | None,
+    signals: Sequence[str] | str | None,
+) -> None:
+    """Refuse MDF/CAN options given for another format (they would be silently ignored)."""
+    if raster is not None and fmt not in ("mdf", "can"):
+        raise InvalidParameterError(
+            f"raster= (--raster) applies to MDF files and CAN logs, not to {fmt} logs"
+        )
+    for value, option in ((dbc, "dbc= (--dbc)"), (signals, "signals= (--signals)")):
+        if value is not None and fmt != "can":
+            raise InvalidParameterError(f"{option} applies to CAN logs, not to {fmt} logs")
+
+
 def read(
     path: str | os.PathLike[str],
     *,
@@ -158,6 +195,9 @@ def read(
     accel_units: str | None = None,
     time_unit: str | None = None,
     fill: str = "keep",
+    raster: float | str | None = None,
+    dbc: str | os.PathLike[str] | None = None,
+    signals: Sequence[str] | str | None = None,
 ) -> Recording:
     """Read an IMU log into a :class:`~imunoise.recording.Recording` (time in s, values in SI).
 
@@ -179,6 +219,12 @@ def read(
     :func:`imunoise.recording.fill_samples`); the timing report says what
     was found and done.
 
+    MDF files (:mod:`.mdf`): ``columns`` names channels, or patterns
+    (``*Yaw*``). CAN logs (:mod:`.can`): ``dbc`` is the database (DBC,
+    ARXML, KCD) and ``signals`` the signals to decode (``"YawRate,AccelX"``).
+    For both, ``raster`` (a period in s, or a channel's name) resamples
+    channels of several rasters onto one; without it they are refused.
+
     Raises a :class:`~imunoise.errors.ReadError` (or a subclass) that names
     the file, the place (line, column, topic) and what to do. The file is
     only read, never written.
@@ -198,7 +244,23 @@ def read(
         raise ReadError(f"{p}: empty file (no samples); give a log with samples")
     if isinstance(columns, str):
         columns = parse_columns(columns)
-    table = _table(p, fmt, topic)
+    _check_bench_options(fmt, raster, dbc, signals)
+    if fmt == "mdf":
+        from imunoise.io import mdf  # noqa: PLC0415  (asammdf loads only when needed)
+
+        table, columns = mdf.read_table(p, columns, raster)
+    elif fmt == "can":
+        from imunoise.io import can  # noqa: PLC0415
+
+        table, columns = can.read_table(
+            p,
+            dbc=None if dbc is None else Path(dbc),
+            signals=signals,
+            columns=columns,
+            raster=raster,
+        )
+    else:
+        table = _table(p, fmt, topic)
     kwargs: dict[str, Any] = {
         "columns": columns,
         "rate": rate,
