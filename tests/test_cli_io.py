@@ -108,7 +108,7 @@ def _bad_inputs(tmp: Path) -> dict[str, tuple[list[str], str]]:
         "backwards": (["back.csv"], "timestamps go backwards at line 4"),
         "truncated bag": (["cut.bag"], "not a readable ROS bag"),
         "missing topic": (["good.bag", "--topic", "/gyro"], "no topic '/gyro'; the bag holds"),
-        "MDF": (["x.mf4"], "does not read MDF yet"),
+        "MDF": (["x.mf4"], "not a readable MDF file"),
         "no file": (["nothere.csv"], "nothere.csv: no such file"),
         "bad unit": (["back.csv", "--gyro-units", "furlong"], "unknown unit 'furlong'"),
     }

@@ -196,7 +196,7 @@ def test_ulog_truncated_and_topics(tmp_path: Path) -> None:
 def test_unsupported_and_unknown_files(tmp_path: Path) -> None:
     mdf = tmp_path / "x.mf4"
     mdf.write_bytes(b"MDF     4.10    " + bytes(100))
-    with pytest.raises(UnsupportedFormatError, match=r"an MDF measurement file; .*export"):
+    with pytest.raises(CorruptFileError, match=r"not a readable MDF file .*truncated"):
         imunoise.read(mdf)
     blob = tmp_path / "x.bin"
     blob.write_bytes(bytes(range(256)))
@@ -208,12 +208,14 @@ def test_unsupported_and_unknown_files(tmp_path: Path) -> None:
         imunoise.read(empty)
 
 
-def test_real_mdf_and_can_logs_are_refused_clearly() -> None:
+def test_real_mdf_and_can_logs_say_what_to_choose() -> None:
+    # Read by imunoise.io.mdf and imunoise.io.can (tests/test_io_mdf_can.py): without a
+    # choice of channels (MDF) or a database (CAN) they say what is needed.
     real = need(SHARED / "real")
-    with pytest.raises(UnsupportedFormatError, match="MDF"):
+    with pytest.raises(MissingDataError, match="no channel whose unit or name says gyro"):
         imunoise.read(real / "mdf4_asap2_demo" / "ASAP2_Demo_V171.mf4")
     for name in ("issue_1256.asc", "test_CanMessage.blf"):
-        with pytest.raises(UnsupportedFormatError, match="a CAN bus log"):
+        with pytest.raises(MissingDataError, match="a CAN log needs its database"):
             imunoise.read(real / "can_logs" / name)
 
 

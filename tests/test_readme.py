@@ -54,6 +54,9 @@ def test_python_tour_runs() -> None:
         "imunoise.io.parquet",
         "imunoise.io.rosbag",
         "imunoise.io.rdata_files",
+        "imunoise.io._series",
+        "imunoise.io.mdf",
+        "imunoise.io.can",
     ],
 )
 def test_docstring_examples(name: str) -> None:

@@ -164,8 +164,7 @@ class _Frames:
         try:
             reader = reader_class(str(path))
             with reader:
-                for msg in reader:
-                    self._add(msg, keep)
+                self._collect(reader, keep)
         except (CorruptFileError, ReadError):
             raise
         except Exception as e:  # noqa: BLE001  (the readers raise anything on a bad file)
@@ -177,19 +176,31 @@ class _Frames:
         if self.start is None:
             raise ReadError(f"{path}: no CAN frame in the log")
 
-    def _add(self, msg: Any, keep: set[int]) -> None:
-        if msg.is_error_frame or msg.is_remote_frame:
-            self.skipped += 1
-            return
-        if self.start is None:
-            self.start = float(msg.timestamp)
-        fid = int(msg.arbitration_id)
-        self.times.setdefault(fid, []).append(float(msg.timestamp) - self.start)
-        self.dlc.setdefault(fid, set()).add(len(msg.data))
-        if msg.channel is not None:
-            self.buses.add(str(msg.channel))
-        if fid in keep:
-            self.data.setdefault(fid, []).append(bytes(msg.data))
+    def _collect(self, reader: Any, keep: set[int]) -> None:
+        """Every data frame's id, time and size (and data, for the ids in ``keep``)."""
+        times, dlc, data = self.times, self.dlc, self.data
+        last_bus = None
+        for msg in reader:
+            if msg.is_error_frame or msg.is_remote_frame:
+                self.skipped += 1
+                continue
+            fid = msg.arbitration_id
+            t = times.get(fid)
+            if t is None:
+                t = times[fid] = []
+                dlc[fid] = set()
+                if fid in keep:
+                    data[fid] = []
+            if self.start is None:
+                self.start = float(msg.timestamp)
+            t.append(msg.timestamp - self.start)
+            dlc[fid].add(len(msg.data))
+            if msg.channel != last_bus:
+                last_bus = msg.channel
+                if last_bus is not None:
+                    self.buses.add(str(last_bus))
+            if fid in keep:
+                data[fid].append(bytes(msg.data))
 
     def listing(self, db: Any = None, n: int = 12) -> str:
         """``0x64 (795 frames), 0x11 (265 frames), ...`` (named where the database knows them)."""

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import contextlib
 import fnmatch
+import gc
 import math
 import re
 import sys
@@ -101,6 +102,7 @@ def _open(path: Path) -> Any:
             return MDF(str(path))
         except Exception as e:  # noqa: BLE001  (asammdf raises anything on a damaged file)
             message = f"{type(e).__name__}: {e}"
+        gc.collect()  # the half-built object sits in a cycle: tear it down while quiet
     raise CorruptFileError(
         f"{path}: not a readable MDF file ({message}); it looks truncated or damaged: give the "
         "whole file (an MDF logger finalises it on closing)"
