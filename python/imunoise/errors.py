@@ -19,12 +19,14 @@ from __future__ import annotations
 __all__ = [
     "ConstantSeriesError",
     "CorruptFileError",
+    "DatabaseMismatchError",
     "FitError",
     "GuessWarning",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
     "MissingDataError",
+    "MixedRasterError",
     "NonFiniteError",
     "NonUniformError",
     "ReadError",
@@ -65,6 +67,8 @@ class ConstantSeriesError(InputError):
 
 class FitError(InputError):
     """A model cannot be fitted to these data (the order, or the data, do not allow it)."""
+
+
 class ReadError(InputError):
     """A log cannot be read: missing, empty, not a table of numbers (names file and place)."""
 
@@ -79,6 +83,18 @@ class UnsupportedFormatError(ReadError):
 
 class MissingDataError(ReadError):
     """A topic, column, variable or field asked for is absent (the message lists those there)."""
+
+
+class MixedRasterError(ReadError):
+    """Channels asked for are sampled on different rasters (MDF groups, CAN frames at other rates).
+
+    The message lists each channel's raster and the way out: one raster at a
+    time, or ``raster=`` (``--raster``) to resample onto one.
+    """
+
+
+class DatabaseMismatchError(MissingDataError):
+    """A CAN database (DBC, ARXML, KCD) does not describe the frames of the log it is given."""
 
 
 class TimestampError(ReadError):
