@@ -89,8 +89,13 @@ def test_ljung_box_agrees_and_detects_ar1() -> None:
     x = white(3_000, 6)
     lb = dg.ljung_box(x, lags=15)
     ref = acorr_ljungbox(x, lags=[15], return_df=True)
-    assert lb.statistic == float(ref["lb_stat"].iloc[0])
-    assert lb.pvalue == float(ref["lb_pvalue"].iloc[0])
+    # Same statistic (FFT against direct correlation: to rounding).
+    assert lb.statistic == pytest.approx(float(ref["lb_stat"].iloc[0]), rel=1e-10)
+    assert lb.pvalue == pytest.approx(float(ref["lb_pvalue"].iloc[0]), rel=1e-9)
+    ref1 = acorr_ljungbox(x, lags=[15], model_df=1, return_df=True)
+    assert dg.ljung_box(x, lags=15, model_df=1).pvalue == pytest.approx(
+        float(ref1["lb_pvalue"].iloc[0]), rel=1e-9
+    )
     assert not lb.reject
     y = lfilter([1.0], [1.0, -0.2], x)
     assert dg.ljung_box(y, lags=15).reject

@@ -69,6 +69,12 @@ def test_arma11_order_search_and_estimates() -> None:
     assert abs(best.sigma2 - 1.0) < 3 * best.sigma2_stderr
     assert best.converged
     assert len(search.table) == 8
+    # Ranking by full ML instead of Hannan-Rissanen picks the same model, and
+    # the winner is the same exact-ML fit.
+    by_mle = timeseries.select_arma(x, max_p=1, max_q=1, search="mle")
+    assert (by_mle.best.p, by_mle.best.q) == (1, 1)
+    assert by_mle.best.ar == pytest.approx(best.ar, abs=1e-6)
+    assert by_mle.table["1,1"] == pytest.approx(search.table["1,1"], rel=1e-4)
     json.dumps(search.to_dict(), allow_nan=False)
     # The residuals are white once the right model is fitted (df = p + q):
     # p-value above 0.001 (a white series fails that 0.1 % of the time), while

@@ -65,6 +65,8 @@ class ConstantSeriesError(InputError):
 
 class FitError(InputError):
     """A model cannot be fitted to these data (the order, or the data, do not allow it)."""
+
+
 class ReadError(InputError):
     """A log cannot be read: missing, empty, not a table of numbers (names file and place)."""
 

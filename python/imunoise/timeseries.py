@@ -507,51 +507,91 @@ def fit_arma(x: npt.ArrayLike, p: int, q: int) -> ArmaFit:
 
 @dataclass(frozen=True)
 class ArmaSearch:
-    """An ARMA order search: the best fit and the criterion of every order tried.
+    """An ARMA order search: the best fit (exact ML) and the criterion of every order tried.
 
-    ``table`` maps ``"p,q"`` to the criterion (None where the fit failed).
+    ``table`` maps ``"p,q"`` to the criterion (None where the fit failed),
+    computed as ``search`` says (``"hannan_rissanen"`` or ``"mle"``).
     """
 
     best: ArmaFit
     criterion: str
     table: dict[str, float | None]
+    search: str = "hannan_rissanen"
 
     def to_dict(self) -> dict[str, Any]:
-        """The best fit's fields plus ``criterion`` and ``table``."""
-        return {**self.best.to_dict(), "criterion": self.criterion, "table": self.table}
+        """The best fit's fields plus ``criterion``, ``search`` and ``table``."""
+        return {
+            **self.best.to_dict(),
+            "criterion": self.criterion,
+            "search": self.search,
+            "table": self.table,
+        }
+
+
+def _hannan_rissanen(a: Vector, p: int, q: int) -> tuple[float, float] | None:
+    """(AIC, BIC) of ARMA(p, q) at its Hannan-Rissanen estimates, or None."""
+    from statsmodels.tsa.arima.model import ARIMA  # noqa: PLC0415 (heavy import)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            res = ARIMA(a, order=(p, 0, q), trend="n").fit(method="hannan_rissanen")
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+    aic, bic = float(res.aic), float(res.bic)
+    return (aic, bic) if math.isfinite(aic) and math.isfinite(bic) else None
 
 
 def select_arma(
-    x: npt.ArrayLike, *, max_p: int = 2, max_q: int = 2, criterion: str = "bic"
+    x: npt.ArrayLike,
+    *,
+    max_p: int = 2,
+    max_q: int = 2,
+    criterion: str = "bic",
+    search: str = "hannan_rissanen",
 ) -> ArmaSearch:
-    """Fit every ARMA(p, q) with ``p <= max_p``, ``q <= max_q`` (not (0, 0)); keep the best.
+    """Choose ARMA(p, q), ``p <= max_p``, ``q <= max_q`` (not (0, 0)), by AIC or BIC.
 
-    Each fit is exact ML on the whole series (:func:`fit_arma`), so the cost
-    is about ``(max_p + 1)(max_q + 1)`` fits: pass a segment of a long log.
+    ``search="hannan_rissanen"`` (default) ranks the candidates by the
+    criterion at their Hannan-Rissanen estimates (regressions on a long-AR
+    estimate of the innovations, then one exact likelihood evaluation;
+    statsmodels ``ARIMA.fit(method="hannan_rissanen")``), about 4x faster
+    than maximising every likelihood, and fits only the winner by exact ML
+    (:func:`fit_arma`). ``search="mle"`` maximises every candidate's
+    likelihood (``(max_p + 1)(max_q + 1) - 1`` fits: pass a segment of a
+    long log).
     """
     if criterion not in ("aic", "bic"):
         raise InvalidParameterError(f"criterion {criterion!r}: use 'aic' or 'bic'")
+    if search not in ("hannan_rissanen", "mle"):
+        raise InvalidParameterError(f"search {search!r}: use 'hannan_rissanen' or 'mle'")
     if max_p < 0 or max_q < 0 or max_p + max_q == 0:
         raise InvalidParameterError(f"max_p = {max_p}, max_q = {max_q}: search at least one order")
     a = series(x, "the ARMA order search", min_length=2)
     table: dict[str, float | None] = {}
-    best: ArmaFit | None = None
+    fits: dict[tuple[int, int], ArmaFit] = {}
     for p in range(max_p + 1):
         for q in range(max_q + 1):
             if p + q == 0:
                 continue
-            try:
-                fit = fit_arma(a, p, q)
-            except FitError:
-                table[f"{p},{q}"] = None
-                continue
-            value = getattr(fit, criterion)
-            table[f"{p},{q}"] = float(value)
-            if best is None or value < getattr(best, criterion):
-                best = fit
-    if best is None:
+            _need(a.size, p + q, f"the ARMA({p}, {q}) fit")
+            if search == "mle":
+                try:
+                    fits[p, q] = fit_arma(a, p, q)
+                except FitError:
+                    table[f"{p},{q}"] = None
+                    continue
+                table[f"{p},{q}"] = float(getattr(fits[p, q], criterion))
+            else:
+                ic = _hannan_rissanen(a, p, q)
+                table[f"{p},{q}"] = None if ic is None else ic[0 if criterion == "aic" else 1]
+    scored = {k: v for k, v in table.items() if v is not None}
+    if not scored:
         raise FitError(f"no ARMA(p, q) with p <= {max_p}, q <= {max_q} could be fitted")
-    return ArmaSearch(best=best, criterion=criterion, table=table)
+    best_key = min(scored, key=scored.__getitem__)
+    bp, bq = (int(v) for v in best_key.split(","))
+    best = fits[bp, bq] if (bp, bq) in fits else fit_arma(a, bp, bq)
+    return ArmaSearch(best=best, criterion=criterion, table=table, search=search)
 
 
 # --------------------------------------------------------------------------- AR + noise

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 
 from imunoise import __version__
-from imunoise.cli import allan_cmd, info_cmd
+from imunoise.cli import allan_cmd, info_cmd, model_cmd
 
 __all__ = ["build_parser"]
 
-COMMANDS = (allan_cmd, info_cmd)
+COMMANDS = (allan_cmd, info_cmd, model_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:
