@@ -128,20 +128,21 @@ def periodogram(
         edges = np.unique(np.geomspace(1, f.size, 20000).astype(int)) - 1
         p = np.maximum.reduceat(p, edges)
         f = f[edges]
-    ax.loglog(f, p, color="C0", lw=0.6)
+    ax.loglog(f, p, color="C0", lw=0.6, zorder=3)
     if test is not None:
         for line in test.significant:
-            ax.axvline(line.frequency_hz, color="C3", ls="--", lw=0.8)
+            ax.axvline(line.frequency_hz, color="C3", ls=":", lw=0.8, alpha=0.6, zorder=1)
             ax.annotate(
-                f"{line.period_s:.4g} s (p={line.pvalue:.1e})",
-                (line.frequency_hz, float(p.max())),
+                f" {line.period_s:.4g} s (p "
+                + (f"= {line.pvalue:.1e})" if line.pvalue > 0 else "< 1e-16)"),
+                (line.frequency_hz * 1.05, float(p.max())),
                 fontsize=7,
                 color="C3",
                 rotation=90,
                 va="top",
             )
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(f"PSD [{unit}^2/Hz]" if unit else "PSD")
+    ax.set_ylabel(f"PSD [({unit})^2/Hz]" if unit else "PSD")
     ax.set_title(title)
     fig.tight_layout()
     return _save(fig, path)
