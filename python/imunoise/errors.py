@@ -26,6 +26,7 @@ __all__ = [
     "NonFiniteError",
     "NonUniformError",
     "ReadError",
+    "SchedulerError",
     "ShapeError",
     "TimestampError",
     "TooShortError",
@@ -83,3 +84,7 @@ class NonUniformError(InputError):
 
 class GuessWarning(UserWarning):
     """imunoise guessed something the file did not say (a unit, a time unit, channel names)."""
+
+
+class SchedulerError(ImunoiseError):
+    """The Dask scheduler of a batch cannot be reached, or its local cluster cannot start."""

@@ -20,15 +20,15 @@ from typing import Any
 
 import numpy as np
 
-from imunoise.analysis import analyze
 from imunoise.cli.reader_options import add_reader_options, read_log
-from imunoise.errors import InputError, InvalidParameterError
+from imunoise.errors import InvalidParameterError
+from imunoise.file_analysis import AnalyzeOptions, LogData, analyze_data, log_data
 from imunoise.report.analysis_report import print_tables, write_report
 from imunoise.report.files import write_json, write_text
 from imunoise.report.kalibr import kalibr_yaml
 from imunoise.simulate import study_gyro
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_analysis_options", "add_parser", "run"]
 
 
 def add_parser(sub: Any) -> None:
@@ -41,16 +41,7 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("file", nargs="?", help="the log; omit for the built-in simulated gyro")
     add_reader_options(p)
-    p.add_argument(
-        "--method",
-        choices=("fit", "slopes"),
-        default="fit",
-        help="whole-curve fit (default) or IEEE 952 slope reading",
-    )
-    p.add_argument("--ci", type=float, default=0.683, help="confidence level (default 0.683)")
-    p.add_argument(
-        "--allow-motion", action="store_true", help="analyse a log that does not look static"
-    )
+    add_analysis_options(p)
     p.add_argument("--json", type=Path, help="write the result as JSON here")
     p.add_argument("--kalibr", type=Path, help="write a Kalibr imu.yaml here")
     p.add_argument(
@@ -69,42 +60,37 @@ def add_parser(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-def _load(
-    args: argparse.Namespace,
-) -> tuple[np.ndarray, list[str], list[str], float, dict[str, Any], str | None]:
-    """(values in SI, names, sensor kinds, rate, input info, topic) of the log."""
+def add_analysis_options(p: Any) -> None:
+    """Add ``--method``, ``--ci`` and ``--allow-motion`` (shared with ``imunoise batch``)."""
+    p.add_argument(
+        "--method",
+        choices=("fit", "slopes"),
+        default="fit",
+        help="whole-curve fit (default) or IEEE 952 slope reading",
+    )
+    p.add_argument("--ci", type=float, default=0.683, help="confidence level (default 0.683)")
+    p.add_argument(
+        "--allow-motion", action="store_true", help="analyse a log that does not look static"
+    )
+
+
+def _load(args: argparse.Namespace) -> LogData:
+    """The channels of the log to analyse (values in SI)."""
     if args.file is None:
         if args.rate not in (None, 100.0):
             raise InvalidParameterError("the simulated gyro is sampled at 100 Hz; drop --rate")
-        values = np.deg2rad(study_gyro(seed=args.seed))[:, None]
-        names, sensors, rate = ["gz"], ["gyro"], 100.0
-        info: dict[str, Any] = {
-            "path": None,
-            "what": "simulated gyro of Hu (2019) Table I: ARW 1.426 deg/sqrt(h), "
-            "B 16.726 deg/h, 0.5 h at 100 Hz",
-        }
-        topic = None
-    else:
-        rec = read_log(args)
-        rec.require_uniform("Allan analysis")
-        keep = [i for i, c in enumerate(rec.channels) if c.kind in ("gyro", "accel")]
-        if not keep:
-            raise InputError(
-                f"{args.file}: no gyro or accelerometer channel among "
-                f"{', '.join(rec.names)}; name them (gx, ax, ...) or choose with --columns"
-            )
-        values = np.asarray(rec.values)[:, keep]
-        names = [rec.channels[i].name for i in keep]
-        sensors = [rec.channels[i].kind for i in keep]
-        rate = rec.rate
-        info = {
-            "path": str(args.file),
-            "format": rec.format,
-            "timing": rec.timing.to_dict(),
-            "samples": len(rec),
-        }
-        topic = rec.meta.get("topic")
-    return values, names, sensors, rate, info, topic
+        return LogData(
+            values=np.deg2rad(study_gyro(seed=args.seed))[:, None],
+            names=["gz"],
+            sensors=["gyro"],
+            rate=100.0,
+            info={
+                "path": None,
+                "what": "simulated gyro of Hu (2019) Table I: ARW 1.426 deg/sqrt(h), "
+                "B 16.726 deg/h, 0.5 h at 100 Hz",
+            },
+        )
+    return log_data(read_log(args), args.file)
 
 
 @contextlib.contextmanager
@@ -126,27 +112,16 @@ def _progress(samples: int) -> Iterator[Callable[[str, int, int], None] | None]:
 
 def run(args: argparse.Namespace) -> int:
     """Analyse, print the table, write what was asked for."""
-    values, names, sensors, rate, info, topic = _load(args)
-    if not (0.0 < args.ci < 1.0):
-        raise InvalidParameterError(f"--ci {args.ci}: give a level between 0 and 1")
+    options = AnalyzeOptions.from_args(args)
+    data = _load(args)
     if not (math.isfinite(args.kalibr_inflate) and args.kalibr_inflate > 0):
         raise InvalidParameterError(f"--kalibr-inflate {args.kalibr_inflate}: must be > 0")
-    result = analyze(
-        values,
-        rate,
-        names=names,
-        sensors=sensors,
-        method=args.method,
-        allow_motion=args.allow_motion,
-        ci=args.ci,
-        seed=args.seed,
-        input_info=info,
-    )
+    result = analyze_data(data, options)
     # Build every output before writing any, so an error writes nothing.
     yaml = None
     if args.kalibr:
         yaml = kalibr_yaml(
-            result, axis=args.kalibr_axis, inflate=args.kalibr_inflate, rostopic=topic
+            result, axis=args.kalibr_axis, inflate=args.kalibr_inflate, rostopic=data.topic
         )
     print_tables(result, file=sys.stdout)
     if args.json:
@@ -156,12 +131,6 @@ def run(args: argparse.Namespace) -> int:
         write_text(args.kalibr, yaml)
         print(f"wrote {args.kalibr}", file=sys.stderr)
     if args.out:
-        settings = {
-            "method": args.method,
-            "ci": args.ci,
-            "taus": "log (10 a decade)",
-            "allow_motion": args.allow_motion,
-        }
-        for p in write_report(result, args.out, settings):
+        for p in write_report(result, args.out, options.settings()):
             print(f"wrote {p}", file=sys.stderr)
     return 0

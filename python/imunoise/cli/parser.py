@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 
 from imunoise import __version__
-from imunoise.cli import allan_cmd, analyze_cmd, info_cmd, simulate_cmd
+from imunoise.cli import allan_cmd, analyze_cmd, batch_cmd, info_cmd, simulate_cmd
 
 __all__ = ["build_parser"]
 
-COMMANDS = (analyze_cmd, allan_cmd, info_cmd, simulate_cmd)
+COMMANDS = (analyze_cmd, allan_cmd, batch_cmd, info_cmd, simulate_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:
