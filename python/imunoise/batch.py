@@ -319,7 +319,13 @@ def connect(
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
         raise InputError(f"--workers {n}: give at least 1")
-    with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+    # One task at a time per worker (saturation 1): a worker that dies takes
+    # only the task it was running with it, not queued ones.
+    config = {
+        "distributed.scheduler.allowed-failures": retries,
+        "distributed.scheduler.worker-saturation": 1.0,
+    }
+    with dask.config.set(config):
         try:
             cluster = LocalCluster(  # type: ignore[no-untyped-call]
                 n_workers=n,
