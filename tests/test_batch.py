@@ -272,5 +272,8 @@ def test_expand_sorts_and_deduplicates(fleet: Path) -> None:
     assert got == sorted((fleet / sn / "imu.csv").resolve() for sn in [*TRUTH, BAD])
     with pytest.raises(InputError, match="matches no file"):
         expand([str(fleet / "x*")])
+    # The output folder's own files are not logs.
+    assert expand([str(fleet / "**" / "imu.csv")], exclude=fleet / "sn0") == got
+    assert len(expand([str(fleet / "**" / "imu.csv")], exclude=fleet / "sn00")) == UNITS
     assert log_folder(fleet / "sn00" / "imu.csv") != log_folder(fleet / "sn01" / "imu.csv")
     assert log_folder(fleet / "sn00" / "imu.csv").startswith("imu-")

@@ -44,6 +44,8 @@ def test_python_tour_runs() -> None:
         "imunoise.statespace",
         "imunoise.noise",
         "imunoise.analysis",
+        "imunoise.file_analysis",
+        "imunoise.batch",
         "imunoise.recording",
         "imunoise.units",
         "imunoise.io",

@@ -116,8 +116,11 @@ class BatchResult:
         }
 
 
-def expand(patterns: Sequence[str]) -> list[Path]:
+def expand(patterns: Sequence[str], *, exclude: str | os.PathLike[str] | None = None) -> list[Path]:
     """The logs named by ``patterns`` (paths or globs; ``**`` recurses), sorted, each once.
+
+    Files a glob finds under the folder ``exclude`` (the batch's output, whose
+    ``summary.csv`` a ``**/*.csv`` would find) are left out.
 
     Raises
     ------
@@ -126,10 +129,13 @@ def expand(patterns: Sequence[str]) -> list[Path]:
 
     """
     found: dict[Path, None] = {}
+    skip = Path(exclude).resolve() if exclude is not None else None
     for pat in patterns:
         if glob.has_magic(pat):
             names = sorted(glob.glob(pat, recursive=True))  # noqa: PTH207 (absolute patterns)
             hits = [Path(p) for p in names if Path(p).is_file()]
+            if skip is not None:
+                hits = [h for h in hits if not h.resolve().is_relative_to(skip)]
             if not hits:
                 raise InputError(f"{pat}: the pattern matches no file; check the path and quoting")
         else:

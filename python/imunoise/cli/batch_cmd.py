@@ -65,7 +65,7 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Expand the files, run the batch, write the summary; 0 all ok, 1 some failed."""
     options = AnalyzeOptions.from_args(args)
-    files = expand(args.files)
+    files = expand(args.files, exclude=args.out)
     if args.retries < 0:
         raise InvalidParameterError(f"--retries {args.retries}: give 0 or more")
     if not args.connect_timeout > 0:
@@ -84,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         retries=args.retries,
         timeout=args.connect_timeout,
     ) as client:
+        if not client.scheduler_info().get("workers"):
+            print("warning: the scheduler has no workers yet; waiting for some", file=sys.stderr)
         result = run_batch(client, files, args.out, options, retries=args.retries, on_done=progress)
     for p in write_summary(result, args.out):
         print(f"wrote {p}", file=sys.stderr)
