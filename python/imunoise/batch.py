@@ -311,7 +311,7 @@ def connect(
                 "cluster's own workers run the tasks: drop one of them"
             )
         try:
-            client = Client(scheduler, timeout=timeout)  # type: ignore[no-untyped-call]
+            client = Client(scheduler, timeout=timeout)
         except (OSError, ValueError, TypeError) as e:
             raise SchedulerError(
                 f"cannot reach the Dask scheduler at {scheduler}: {e}. Check the address "
@@ -320,7 +320,7 @@ def connect(
         try:
             yield client
         finally:
-            client.close()  # type: ignore[no-untyped-call]
+            client.close()
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
     if n < 1:
@@ -333,7 +333,7 @@ def connect(
     }
     with dask.config.set(config):
         try:
-            cluster = LocalCluster(  # type: ignore[no-untyped-call]
+            cluster = LocalCluster(
                 n_workers=n,
                 threads_per_worker=1,
                 processes=processes,
@@ -343,11 +343,11 @@ def connect(
         except (OSError, RuntimeError) as e:
             raise SchedulerError(f"cannot start a local Dask cluster of {n} workers: {e}") from e
     try:
-        client = Client(cluster, timeout=timeout)  # type: ignore[no-untyped-call]
+        client = Client(cluster, timeout=timeout)
         try:
             yield client
         finally:
-            client.close()  # type: ignore[no-untyped-call]
+            client.close()
     finally:
         cluster.close()
 
@@ -416,7 +416,7 @@ def run_batch(
         for i, p in enumerate(paths)
     }
     rows: list[dict[str, Any] | None] = [None] * len(paths)
-    for done, fut in enumerate(as_completed(futures), start=1):  # type: ignore[no-untyped-call]
+    for done, fut in enumerate(as_completed(futures), start=1):
         i = futures[fut]
         if fut.status == "finished":
             rows[i] = fut.result()
