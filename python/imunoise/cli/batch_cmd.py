@@ -70,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(f"--retries {args.retries}: give 0 or more")
     if not args.connect_timeout > 0:
         raise InvalidParameterError(f"--connect-timeout {args.connect_timeout}: must be > 0 s")
-    where = args.scheduler or f"a local cluster of {args.workers or 'one worker per core'}"
+    size = f"{args.workers} workers" if args.workers else "one worker per core"
+    where = args.scheduler or f"a local cluster of {size}"
     print(f"analysing {len(files)} logs on {where}", file=sys.stderr)
 
     def progress(row: dict[str, Any], done: int, total: int) -> None:
