@@ -70,14 +70,17 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameterError(f"--retries {args.retries}: give 0 or more")
     if not args.connect_timeout > 0:
         raise InvalidParameterError(f"--connect-timeout {args.connect_timeout}: must be > 0 s")
-    size = f"{args.workers} workers" if args.workers else "one worker per core"
+    n = args.workers
+    size = f"{n} worker{'s' * (n != 1)}" if n else "one worker per core"
     where = args.scheduler or f"a local cluster of {size}"
     print(f"analysing {len(files)} logs on {where}", file=sys.stderr)
 
     def progress(row: dict[str, Any], done: int, total: int) -> None:
         state = "ok (current, skipped)" if row.get("reused") else row.get("status", "failed")
-        tail = f": {row['error']}" if row.get("error") else ""
-        print(f"[{done}/{total}] {state} {row.get('file')}{tail}", file=sys.stderr)
+        what, err = str(row.get("file")), row.get("error")
+        if err:  # the reader's messages open with the file already
+            what = err if err.startswith(what) else f"{what}: {err}"
+        print(f"[{done}/{total}] {state} {what}", file=sys.stderr)
 
     with connect(
         args.scheduler,
