@@ -50,6 +50,8 @@ def test_python_tour_runs() -> None:
         "imunoise.timeseries",
         "imunoise.report.model_plots",
         "imunoise._series",
+        "imunoise.file_analysis",
+        "imunoise.batch",
         "imunoise.recording",
         "imunoise.units",
         "imunoise.io",
