@@ -6,6 +6,9 @@ The public API:
   with confidence intervals, computed in the Rust core.
 * :mod:`imunoise.simulate`: synthetic gyros with known noise terms.
 * :class:`StateSpace`: the linear Gaussian model the filters take.
+* :class:`KalmanFilter`, :class:`AdaptiveKalmanFilter`,
+  :class:`ParticleFilter` and their :class:`FilterResult`
+  (:mod:`imunoise.filters`), run in the Rust core.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -28,16 +31,26 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.filters import (
+    AdaptiveKalmanFilter,
+    FilterResult,
+    KalmanFilter,
+    ParticleFilter,
+)
 from imunoise.statespace import StateSpace
 
 __all__ = [
     "KINDS",
     "NOISE_TYPES",
+    "AdaptiveKalmanFilter",
     "AllanResult",
+    "FilterResult",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
+    "KalmanFilter",
     "NonFiniteError",
+    "ParticleFilter",
     "ShapeError",
     "StateSpace",
     "TooShortError",

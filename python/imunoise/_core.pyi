@@ -1,5 +1,7 @@
 """Stubs of the compiled module ``imunoise._core`` (crates/imunoise-py)."""
 
+from typing import TypeAlias
+
 import numpy as np
 import numpy.typing as npt
 
@@ -28,3 +30,57 @@ def edf_greenhall(
     alpha: int, d: int, m: int, n_phase: int, overlapping: bool, modified: bool
 ) -> float | None: ...
 def allan_kinds() -> list[str]: ...
+
+# Filters (crates/imunoise-py/src/filters.rs). Arrays come back flat; the
+# model is (A, H, Q, R, x0, P0); z is (n, channels, p).
+_F: TypeAlias = npt.NDArray[np.float64]
+_B: TypeAlias = npt.NDArray[np.bool_]
+
+def kalman_filter(
+    z: _F,
+    a: _F,
+    h: _F,
+    q: _F,
+    r: _F,
+    x0: _F,
+    p0: _F,
+    skip_missing: bool = False,
+    steady_state: bool = False,
+    smooth: bool = False,
+) -> list[tuple[_F, _F, _F, _F, float, _B]]: ...
+def kalman_gain(a: _F, h: _F, q: _F, r: _F, x0: _F, p0: _F) -> list[float] | None: ...
+def adaptive_filter(
+    z: _F,
+    a: _F,
+    h: _F,
+    q: _F,
+    r: _F,
+    x0: _F,
+    p0: _F,
+    method: str,
+    forgetting: float,
+    window: int,
+    estimate_r: bool,
+    estimate_q: bool,
+    skip_missing: bool = False,
+) -> list[tuple[_F, _F, _F, _F, float, _B, _F, _F]]: ...
+def particle_filter(
+    z: _F,
+    a: _F,
+    h: _F,
+    q: _F,
+    r: _F,
+    x0: _F,
+    p0: _F,
+    particles: int,
+    resampler: str,
+    ess_threshold: float,
+    proposal: str,
+    likelihood: str,
+    df: float,
+    seed: int,
+    runs: int = 1,
+    skip_missing: bool = False,
+) -> list[tuple[_F, _F, _F, _F, _F, _B, float, _B]]: ...
+def resample_indices(weights: _F, m: int, method: str, seed: int) -> npt.NDArray[np.uint64]: ...
+def resamplers() -> list[str]: ...

@@ -34,6 +34,28 @@ pub enum Error {
     /// zero, an unknown name). The message says which and what is allowed.
     #[error("{0}")]
     InvalidParameter(String),
+    /// A measurement handed to a filter is NaN or infinite. `index` is its
+    /// step (0-based row of the measurement series).
+    #[error(
+        "measurement {index} is {value}: the filters need finite measurements; \
+         NaN marks a missing one, which they predict through when asked to skip \
+         missing measurements (skip_missing=True); replace or drop infinite values"
+    )]
+    NonFiniteMeasurement {
+        /// 0-based step of the first non-finite measurement.
+        index: usize,
+        /// The offending value (NaN, inf or -inf).
+        value: f64,
+    },
+    /// An array (a model matrix, the measurements) has the wrong shape. The
+    /// message names the array, its shape and the one needed.
+    #[error("{0}")]
+    Shape(String),
+    /// A covariance that must be positive definite (or semi-definite) is not:
+    /// a model's `Q`, `R`, `P0`, or an innovation covariance that lost
+    /// definiteness while filtering. The message says which and what to do.
+    #[error("{0}")]
+    NotPositiveDefinite(String),
     /// An error in one channel of multi-channel data.
     #[error("channel {channel}: {source}")]
     InChannel {

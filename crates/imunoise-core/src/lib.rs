@@ -8,6 +8,9 @@
 //!   modified, time, Hadamard, overlapping Hadamard, total) over a tau grid,
 //!   with the lag-1 autocorrelation noise identification and the Greenhall
 //!   equivalent degrees of freedom used for confidence intervals.
+//! * [`filter`]: Kalman (with RTS smoother and steady state), adaptive
+//!   Kalman (Sage-Husa, innovation-based) and particle filters, and the
+//!   resamplers, on a small dense linear Gaussian model.
 //! * [`sum`]: compensated summation, so that long logs keep their digits.
 //!
 //! ```
@@ -28,6 +31,7 @@
 
 pub mod allan;
 pub mod error;
+pub mod filter;
 pub mod sum;
 
 pub use error::Error;

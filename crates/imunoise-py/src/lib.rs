@@ -11,6 +11,8 @@ use imunoise_core::Error;
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
+mod filters;
+
 mod errors {
     pyo3::import_exception!(imunoise.errors, NonFiniteError);
     pyo3::import_exception!(imunoise.errors, TooShortError);
@@ -20,16 +22,19 @@ mod errors {
 
 /// The exception class for a core error, keeping its kind through the
 /// channel wrapper.
-fn to_py(err: &Error) -> PyErr {
+pub(crate) fn to_py(err: &Error) -> PyErr {
     let msg = err.to_string();
     let mut inner = err;
     while let Error::InChannel { source, .. } = inner {
         inner = source;
     }
     match inner {
-        Error::NonFinite { .. } => errors::NonFiniteError::new_err(msg),
+        Error::NonFinite { .. } | Error::NonFiniteMeasurement { .. } => {
+            errors::NonFiniteError::new_err(msg)
+        }
+        Error::Shape(_) => errors::ShapeError::new_err(msg),
         Error::TooShort { .. } => errors::TooShortError::new_err(msg),
-        Error::InvalidParameter(_) | Error::InChannel { .. } => {
+        Error::InvalidParameter(_) | Error::NotPositiveDefinite(_) | Error::InChannel { .. } => {
             errors::InvalidParameterError::new_err(msg)
         }
     }
@@ -152,6 +157,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tau_factors, m)?)?;
     m.add_function(wrap_pyfunction!(edf_greenhall, m)?)?;
     m.add_function(wrap_pyfunction!(allan_kinds, m)?)?;
+    filters::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
