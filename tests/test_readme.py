@@ -36,7 +36,14 @@ def test_python_tour_runs() -> None:
 
 @pytest.mark.parametrize(
     "name",
-    ["imunoise", "imunoise.allan", "imunoise.errors", "imunoise.simulate", "imunoise.statespace"],
+    [
+        "imunoise",
+        "imunoise.allan",
+        "imunoise.errors",
+        "imunoise.filters",
+        "imunoise.simulate",
+        "imunoise.statespace",
+    ],
 )
 def test_docstring_examples(name: str) -> None:
     module = importlib.import_module(name)

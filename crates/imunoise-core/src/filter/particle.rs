@@ -164,6 +164,23 @@ fn ln_gamma(x: f64) -> f64 {
     0.5 * LN_2PI + (x + 0.5) * t.ln() - t + a.ln()
 }
 
+/// `ln Gamma(b + h) - ln Gamma(b)` for `b > 0`, `h >= 0`, without the
+/// cancellation of two large logarithms: for `b > 100` from the Stirling
+/// series, `(b + h - 1/2) ln(b + h) - (b - 1/2) ln b - h` written with
+/// `ln_1p(h / b)`, plus the differences of its `1/(12x) - 1/(360x^3) +
+/// 1/(1260x^5)` tails (truncation below 1e-17).
+fn ln_gamma_ratio(b: f64, h: f64) -> f64 {
+    if b <= 100.0 {
+        return ln_gamma(b + h) - ln_gamma(b);
+    }
+    let a = b + h;
+    let tail = |x: f64| {
+        let x2 = x * x;
+        (1.0 / 12.0 - (1.0 / 360.0 - 1.0 / (1260.0 * x2)) / x2) / x
+    };
+    (b - 0.5) * (h / b).ln_1p() + h * a.ln() - h + (tail(a) - tail(b))
+}
+
 /// Constants of a run, checked once.
 pub(super) struct Prepared {
     k: usize,
@@ -231,8 +248,7 @@ fn prepare(model: &Model, opts: &Options) -> Result<Prepared, Error> {
     let (c0, half_dfp, df, r_cov) = match opts.likelihood {
         Likelihood::Gaussian => (-0.5 * (pf * LN_2PI + logdet_r), 0.0, 0.0, model.r.clone()),
         Likelihood::StudentT { df } => {
-            let c = ln_gamma(0.5 * (df + pf))
-                - ln_gamma(0.5 * df)
+            let c = ln_gamma_ratio(0.5 * df, 0.5 * pf)
                 - 0.5 * pf * (df * std::f64::consts::PI).ln()
                 - 0.5 * logdet_r;
             let scale = if df > 2.0 {
@@ -919,6 +935,13 @@ mod tests {
         assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-14);
         assert!((ln_gamma(10.0) - 362_880f64.ln()).abs() < 1e-12);
         assert!((ln_gamma(2.5) - (0.75 * std::f64::consts::PI.sqrt()).ln()).abs() < 1e-14);
+        // Both branches of the ratio agree where they meet, and the large-b
+        // form tends to (h) ln b: Gamma(b + 1/2) / Gamma(b) ~ sqrt(b).
+        let (lo, hi) = (ln_gamma(100.5) - ln_gamma(100.0), ln_gamma_ratio(100.000_001, 0.5));
+        assert!((lo - hi).abs() < 1e-9);
+        let b = 5e6;
+        let want = 0.5 * b.ln() - 1.0 / (8.0 * b);
+        assert!((ln_gamma_ratio(b, 0.5) - want).abs() < 1e-15);
     }
 
     #[test]
