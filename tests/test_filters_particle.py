@@ -114,7 +114,7 @@ def test_likelihoods_are_the_scipy_densities(df: float) -> None:
     _, z = _ar1(50, seed=9)
     g = ParticleFilter(MODEL, 1, seed=10).filter(z)
     t = ParticleFilter(MODEL, 1, likelihood="student_t", df=df, seed=10).filter(z)
-    np.testing.assert_array_equal(g.x, t.x)
+    np.testing.assert_allclose(g.x, t.x, rtol=1e-14, atol=1e-15)  # mean = (w x) / w
     x = g.x[:, 0]
     assert g.loglik == pytest.approx(stats.norm.logpdf(z, loc=x).sum(), rel=1e-12)
     assert t.loglik == pytest.approx(stats.t.logpdf(z, df, loc=x).sum(), rel=1e-12)

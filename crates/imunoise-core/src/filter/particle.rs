@@ -475,6 +475,8 @@ pub(super) fn run_scalar_body<const F: bool>(
     let mut idx = vec![0usize; np];
     let mut scratch = Scratch::default();
     let mut shift = 0.0;
+    let mut lw_max = -ln_np;
+    let mut noise = vec![0.0; np];
     let (mut x_prev, mut p_prev) = (model.x0[0], model.p0[0]);
     let mut loglik = 0.0;
     for t in 0..n {
@@ -486,57 +488,50 @@ pub(super) fn run_scalar_body<const F: bool>(
         out.innovation_var[t] = h * pp * h + prep.r_cov[0];
         out.innovations[t] = if is_missing { f64::NAN } else { zt - h * m };
 
-        // 1-2. Propagate and weight; track the largest log-weight.
-        let mut mx = f64::NEG_INFINITY;
-        if is_missing {
-            for (xi, li) in xs.iter_mut().zip(lw.iter_mut()) {
-                *xi = a * *xi + sq * normal(rng);
-                let l = *li - shift;
-                *li = l;
-                if l > mx {
-                    mx = l;
-                }
-            }
+        // 1. The step's normal draws, in one tight loop.
+        for e in &mut noise {
+            *e = normal(rng);
+        }
+        // 2-3. Propagate, weight and sum in one pass that vectorises. Every
+        // log-density term is <= its constant, so `m0` (the previous largest
+        // log-weight, shifted) bounds the new ones and scales the weights
+        // without a pass for the maximum.
+        let m0 = lw_max - shift;
+        let sums = if is_missing {
+            propagate_weigh::<F>(&mut xs, &mut lw, &mut w, &noise, shift, m0, m, |x, e| {
+                (fma::<F>(sq, e, a * x), 0.0)
+            })
         } else if optimal {
             let c = -0.5 * inv_so;
-            for (xi, li) in xs.iter_mut().zip(lw.iter_mut()) {
-                let xp = a * *xi;
+            propagate_weigh::<F>(&mut xs, &mut lw, &mut w, &noise, shift, m0, m, |x, e| {
+                let xp = a * x;
                 let d = zt - h * xp;
-                *xi = xp + ko * d + ssig * normal(rng);
-                let l = *li - shift + c * d * d;
-                *li = l;
-                if l > mx {
-                    mx = l;
-                }
-            }
+                (fma::<F>(ssig, e, fma::<F>(ko, d, xp)), c * d * d)
+            })
         } else if student {
-            for (xi, li) in xs.iter_mut().zip(lw.iter_mut()) {
-                let x = a * *xi + sq * normal(rng);
-                *xi = x;
-                let d = zt - h * x;
-                let l = *li - shift - prep.half_dfp * (d * d * inv_r * inv_df).ln_1p();
-                *li = l;
-                if l > mx {
-                    mx = l;
-                }
-            }
+            let (half, scale) = (prep.half_dfp, inv_r * inv_df);
+            propagate_weigh::<F>(&mut xs, &mut lw, &mut w, &noise, shift, m0, m, |x, e| {
+                let xn = fma::<F>(sq, e, a * x);
+                let d = zt - h * xn;
+                (xn, -half * (d * d * scale).ln_1p())
+            })
         } else {
             let c = -0.5 * inv_r;
-            for (xi, li) in xs.iter_mut().zip(lw.iter_mut()) {
-                let x = a * *xi + sq * normal(rng);
-                *xi = x;
-                let d = zt - h * x;
-                let l = *li - shift + c * d * d;
-                *li = l;
-                if l > mx {
-                    mx = l;
-                }
-            }
+            propagate_weigh::<F>(&mut xs, &mut lw, &mut w, &noise, shift, m0, m, |x, e| {
+                let xn = fma::<F>(sq, e, a * x);
+                let d = zt - h * xn;
+                (xn, c * d * d)
+            })
+        };
+        let (mut sw, mut swx, mut swxx, mut sww, mx) = sums;
+        let mut scale_ref = m0;
+        if mx - m0 <= -300.0 || mx.is_nan() {
+            // Every particle far below the bound (or NaN): weigh again
+            // against the actual largest log-weight, so nothing underflows.
+            (sw, swx, swxx, sww) = weigh_scalar::<F>(&lw, &xs, mx, m, &mut w);
+            scale_ref = mx;
         }
-
-        // 3. Weights, estimates (about the predicted mean, for accuracy).
-        let (sw, swx, swxx, sww) = weigh_scalar::<F>(&lw, &xs, mx, m, &mut w);
-        let lse = mx + sw.ln();
+        let lse = scale_ref + sw.ln();
         let mean_d = swx / sw;
         if !(lse.is_finite() && mean_d.is_finite()) {
             return Err(vanished(t));
@@ -566,14 +561,83 @@ pub(super) fn run_scalar_body<const F: bool>(
             }
             std::mem::swap(&mut xs, &mut xs_new);
             lw.fill(-ln_np);
+            lw_max = -ln_np;
             shift = 0.0;
             out.resampled[t] = true;
         } else {
+            lw_max = mx;
             shift = lse;
         }
     }
     out.loglik = loglik;
     Ok(out)
+}
+
+/// The particles' move and weight: `(x_i, g_i) = step(x_i, noise_i)` moves
+/// a particle and gives its log-density term; `l_i += g_i - shift`,
+/// `w_i = exp(l_i - m0)`. Then [`moments`] of the result. The first loop is
+/// element-wise and the second sums in four lanes, so that both vectorise.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn propagate_weigh<const F: bool>(
+    xs: &mut [f64],
+    lw: &mut [f64],
+    w: &mut [f64],
+    noise: &[f64],
+    shift: f64,
+    m0: f64,
+    c: f64,
+    step: impl Fn(f64, f64) -> (f64, f64),
+) -> (f64, f64, f64, f64, f64) {
+    let n = lw.len();
+    for (((xi, li), wi), &e) in xs[..n]
+        .iter_mut()
+        .zip(lw.iter_mut())
+        .zip(w.iter_mut())
+        .zip(noise)
+    {
+        let (x, g) = step(*xi, e);
+        *xi = x;
+        let l = *li - shift + g;
+        *li = l;
+        *wi = fast_exp::<F>(l - m0);
+    }
+    moments::<F>(&w[..n], &xs[..n], &lw[..n], c)
+}
+
+/// `sum w`, `sum w d`, `sum w d^2`, `sum w^2` (`d = x - c`) and `max l`,
+/// in four lanes each.
+#[inline(always)]
+fn moments<const F: bool>(w: &[f64], xs: &[f64], lw: &[f64], c: f64) -> (f64, f64, f64, f64, f64) {
+    const L: usize = 4;
+    let (mut s0, mut s1, mut s2, mut s3) = ([0.0f64; L], [0.0f64; L], [0.0f64; L], [0.0f64; L]);
+    let mut mx = [f64::NEG_INFINITY; L];
+    let wc = w.chunks_exact(L);
+    let xc = xs.chunks_exact(L);
+    let lc = lw.chunks_exact(L);
+    let (wr, xr, lr) = (wc.remainder(), xc.remainder(), lc.remainder());
+    for ((wv, xv), lv) in wc.zip(xc).zip(lc) {
+        for j in 0..L {
+            let d = xv[j] - c;
+            let wd = wv[j] * d;
+            s0[j] += wv[j];
+            s1[j] += wd;
+            s2[j] = fma::<F>(wd, d, s2[j]);
+            s3[j] = fma::<F>(wv[j], wv[j], s3[j]);
+            mx[j] = if lv[j] > mx[j] { lv[j] } else { mx[j] };
+        }
+    }
+    for ((&wi, &xi), &li) in wr.iter().zip(xr).zip(lr) {
+        let d = xi - c;
+        s0[0] += wi;
+        s1[0] += wi * d;
+        s2[0] = fma::<F>(wi * d, d, s2[0]);
+        s3[0] = fma::<F>(wi, wi, s3[0]);
+        mx[0] = if li > mx[0] { li } else { mx[0] };
+    }
+    let lanes = |a: [f64; L]| (a[0] + a[1]) + (a[2] + a[3]);
+    let m = mx[0].max(mx[1]).max(mx[2].max(mx[3]));
+    (lanes(s0), lanes(s1), lanes(s2), lanes(s3), m)
 }
 
 /// `w_i = exp(l_i - mx)` and the sums `sum w`, `sum w d`, `sum w d^2`,
@@ -937,9 +1001,12 @@ mod tests {
         assert!((ln_gamma(2.5) - (0.75 * std::f64::consts::PI.sqrt()).ln()).abs() < 1e-14);
         // Both branches of the ratio agree where they meet, and the large-b
         // form tends to (h) ln b: Gamma(b + 1/2) / Gamma(b) ~ sqrt(b).
-        let (lo, hi) = (ln_gamma(100.5) - ln_gamma(100.0), ln_gamma_ratio(100.000_001, 0.5));
-        assert!((lo - hi).abs() < 1e-9);
-        let b = 5e6;
+        let (direct, stirling) = (
+            ln_gamma(150.5) - ln_gamma(150.0),
+            ln_gamma_ratio(150.0, 0.5),
+        );
+        assert!((direct - stirling).abs() < 1e-11, "{direct} vs {stirling}");
+        let b: f64 = 5e6;
         let want = 0.5 * b.ln() - 1.0 / (8.0 * b);
         assert!((ln_gamma_ratio(b, 0.5) - want).abs() < 1e-15);
     }
@@ -1018,6 +1085,24 @@ mod tests {
         }
         assert_ne!(a[0].x, a[1].x);
         assert_ne!(a[0].x, a[3].x);
+    }
+
+    #[test]
+    fn a_far_measurement_rescales_instead_of_underflowing() {
+        // z = 200 sigma away from every particle: every log-weight is about
+        // -2e4 below the bound, which the second weighing pass handles.
+        let m = Model::ar1(0.5, 1.0, 1.0).unwrap();
+        for ess_threshold in [1.0, 0.0] {
+            let o = Options {
+                ess_threshold,
+                ..opts(500)
+            };
+            let pf = run(&m, &[0.0, 200.0, 0.0], &o, &mut rng::stream(4, 0, 0)).unwrap();
+            assert!(pf.x.iter().all(|v| v.is_finite()));
+            // Pulled to the particle nearest z (about 3 sd out), not left at 0.
+            assert!(pf.x[1] > 1.5, "{}", pf.x[1]);
+            assert!(pf.loglik < -1e4 && pf.loglik.is_finite());
+        }
     }
 
     #[test]

@@ -170,11 +170,13 @@ pub fn systematic_values(
     counts.resize(m, 0);
     let scale = m as f64 / total;
     let mf = m as f64;
+    // ceil(c M / total - u), clamped to [0, M], as round(y + 1/2) by the
+    // 2^52 shift (exact for y < 2^31; an exact integer y, a tie of
+    // probability zero, may round up).
     let count = |c: f64| -> u32 {
-        // ceil(c M / total - u), clamped to [0, M].
-        let y = (c * scale - u).clamp(0.0, mf);
-        let t = y as u32;
-        t + u32::from(y > f64::from(t))
+        const SHIFT: f64 = 4_503_599_627_370_496.0; // 2^52
+        let y = (c * scale - u).max(0.0).min(mf);
+        (y + 0.5 + SHIFT).to_bits() as u32
     };
     for l in 0..4 {
         let o = off[l];
@@ -192,9 +194,7 @@ pub fn systematic_values(
     let mut prev = 0usize;
     for (&a, &xj) in counts[..=last].iter().zip(xs) {
         let a = (a as usize).max(prev);
-        out[prev] = xj;
-        out[prev + 1] = xj;
-        out[prev + 2] = xj;
+        out[prev..prev + 3].fill(xj);
         if a > prev + 3 {
             out[prev + 3..a].fill(xj);
         }
