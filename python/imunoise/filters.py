@@ -397,7 +397,9 @@ class AdaptiveKalmanFilter:
     estimate : str
         ``"R"`` (default), ``"Q"`` or ``"RQ"``: which covariances adapt.
         Estimating both at once is poorly conditioned (Mehra 1970): prefer
-        one with the other known.
+        one with the other known. The innovation method's
+        :math:`Q = K \hat C_v K'` can collapse towards 0 (a small Q gives a
+        small gain, which gives a smaller Q); for Q prefer Sage-Husa.
     skip_missing : bool
         Predict through NaN measurements.
 

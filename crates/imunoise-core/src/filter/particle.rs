@@ -602,21 +602,34 @@ fn propagate_weigh<const F: bool>(
         *li = l;
         *wi = fast_exp::<F>(l - m0);
     }
-    moments::<F>(&w[..n], &xs[..n], &lw[..n], c)
+    if F {
+        super::simd::moments_fma(&w[..n], &xs[..n], &lw[..n], c)
+    } else {
+        moments::<F>(&w[..n], &xs[..n], &lw[..n], c)
+    }
 }
 
 /// `sum w`, `sum w d`, `sum w d^2`, `sum w^2` (`d = x - c`) and `max l`,
-/// in four lanes each.
+/// each in eight lanes of straight-line code (two AVX2 registers) so that
+/// the sums vectorise without reassociating a single chain.
 #[inline(always)]
-fn moments<const F: bool>(w: &[f64], xs: &[f64], lw: &[f64], c: f64) -> (f64, f64, f64, f64, f64) {
-    const L: usize = 4;
-    let (mut s0, mut s1, mut s2, mut s3) = ([0.0f64; L], [0.0f64; L], [0.0f64; L], [0.0f64; L]);
+pub(super) fn moments<const F: bool>(
+    w: &[f64],
+    xs: &[f64],
+    lw: &[f64],
+    c: f64,
+) -> (f64, f64, f64, f64, f64) {
+    const L: usize = 8;
+    let mut s0 = [0.0f64; L];
+    let mut s1 = [0.0f64; L];
+    let mut s2 = [0.0f64; L];
+    let mut s3 = [0.0f64; L];
     let mut mx = [f64::NEG_INFINITY; L];
-    let wc = w.chunks_exact(L);
-    let xc = xs.chunks_exact(L);
-    let lc = lw.chunks_exact(L);
-    let (wr, xr, lr) = (wc.remainder(), xc.remainder(), lc.remainder());
-    for ((wv, xv), lv) in wc.zip(xc).zip(lc) {
+    let n = w.len();
+    let body = n - n % L;
+    let mut i = 0;
+    while i < body {
+        let (wv, xv, lv) = (&w[i..i + L], &xs[i..i + L], &lw[i..i + L]);
         for j in 0..L {
             let d = xv[j] - c;
             let wd = wv[j] * d;
@@ -624,20 +637,21 @@ fn moments<const F: bool>(w: &[f64], xs: &[f64], lw: &[f64], c: f64) -> (f64, f6
             s1[j] += wd;
             s2[j] = fma::<F>(wd, d, s2[j]);
             s3[j] = fma::<F>(wv[j], wv[j], s3[j]);
-            mx[j] = if lv[j] > mx[j] { lv[j] } else { mx[j] };
+            mx[j] = mx[j].max(lv[j]);
         }
+        i += L;
     }
-    for ((&wi, &xi), &li) in wr.iter().zip(xr).zip(lr) {
-        let d = xi - c;
-        s0[0] += wi;
-        s1[0] += wi * d;
-        s2[0] = fma::<F>(wi * d, d, s2[0]);
-        s3[0] = fma::<F>(wi, wi, s3[0]);
-        mx[0] = if li > mx[0] { li } else { mx[0] };
+    for k in body..n {
+        let d = xs[k] - c;
+        s0[0] += w[k];
+        s1[0] += w[k] * d;
+        s2[0] = fma::<F>(w[k] * d, d, s2[0]);
+        s3[0] = fma::<F>(w[k], w[k], s3[0]);
+        mx[0] = mx[0].max(lw[k]);
     }
-    let lanes = |a: [f64; L]| (a[0] + a[1]) + (a[2] + a[3]);
-    let m = mx[0].max(mx[1]).max(mx[2].max(mx[3]));
-    (lanes(s0), lanes(s1), lanes(s2), lanes(s3), m)
+    let sum = |a: [f64; L]| ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+    let m = mx.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+    (sum(s0), sum(s1), sum(s2), sum(s3), m)
 }
 
 /// `w_i = exp(l_i - mx)` and the sums `sum w`, `sum w d`, `sum w d^2`,
