@@ -65,6 +65,7 @@ def test_python_tour_runs() -> None:
         "imunoise.io._series",
         "imunoise.io.mdf",
         "imunoise.io.can",
+        "imunoise.filters",
     ],
 )
 def test_docstring_examples(name: str) -> None:

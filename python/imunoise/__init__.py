@@ -12,6 +12,9 @@ The public API:
   AR/ARMA fits and the state space built from them).
 * :func:`read` and :class:`Recording`: any IMU log (CSV, NumPy, MATLAB,
   Parquet, ROS bags, PX4 ULog, R) as time, SI samples and a timing report.
+* :class:`KalmanFilter`, :class:`AdaptiveKalmanFilter`,
+  :class:`ParticleFilter` and their :class:`FilterResult`
+  (:mod:`imunoise.filters`), run in the Rust core.
 * :mod:`imunoise.errors`: the exceptions, all subclasses of
   :class:`ImunoiseError`.
 
@@ -34,6 +37,12 @@ from imunoise.errors import (
     ShapeError,
     TooShortError,
 )
+from imunoise.filters import (
+    AdaptiveKalmanFilter,
+    FilterResult,
+    KalmanFilter,
+    ParticleFilter,
+)
 from imunoise.io import read
 from imunoise.noise import NoiseModel, NoiseTerm, identify
 from imunoise.recording import Channel, Recording
@@ -44,14 +53,18 @@ from imunoise.stream import allan_stream
 __all__ = [
     "KINDS",
     "NOISE_TYPES",
+    "AdaptiveKalmanFilter",
     "AllanResult",
     "Channel",
+    "FilterResult",
     "ImunoiseError",
     "InputError",
     "InvalidParameterError",
+    "KalmanFilter",
     "NoiseModel",
     "NoiseTerm",
     "NonFiniteError",
+    "ParticleFilter",
     "Recording",
     "ShapeError",
     "StateSpace",

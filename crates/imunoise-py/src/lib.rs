@@ -12,6 +12,7 @@ use imunoise_core::Error;
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
+mod filters;
 mod stream;
 
 mod errors {
@@ -23,16 +24,19 @@ mod errors {
 
 /// The exception class for a core error, keeping its kind through the
 /// channel wrapper.
-fn to_py(err: &Error) -> PyErr {
+pub(crate) fn to_py(err: &Error) -> PyErr {
     let msg = err.to_string();
     let mut inner = err;
     while let Error::InChannel { source, .. } = inner {
         inner = source;
     }
     match inner {
-        Error::NonFinite { .. } => errors::NonFiniteError::new_err(msg),
+        Error::NonFinite { .. } | Error::NonFiniteMeasurement { .. } => {
+            errors::NonFiniteError::new_err(msg)
+        }
+        Error::Shape(_) => errors::ShapeError::new_err(msg),
         Error::TooShort { .. } => errors::TooShortError::new_err(msg),
-        Error::InvalidParameter(_) | Error::InChannel { .. } => {
+        Error::InvalidParameter(_) | Error::NotPositiveDefinite(_) | Error::InChannel { .. } => {
             errors::InvalidParameterError::new_err(msg)
         }
     }
@@ -209,6 +213,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(allan_kinds, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<stream::AllanStream>()?;
+    filters::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
