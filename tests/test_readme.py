@@ -66,6 +66,8 @@ def test_python_tour_runs() -> None:
         "imunoise.io.mdf",
         "imunoise.io.can",
         "imunoise.filters",
+        "imunoise.compare",
+        "imunoise.report.compare_plots",
     ],
 )
 def test_docstring_examples(name: str) -> None:
