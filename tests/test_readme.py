@@ -67,6 +67,7 @@ def test_python_tour_runs() -> None:
         "imunoise.io.can",
         "imunoise.filters",
         "imunoise.compare",
+        "imunoise.paper",
         "imunoise.report.compare_plots",
     ],
 )

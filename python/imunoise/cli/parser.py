@@ -12,12 +12,22 @@ from imunoise.cli import (
     compare_cmd,
     info_cmd,
     model_cmd,
+    paper_cmd,
     simulate_cmd,
 )
 
 __all__ = ["build_parser"]
 
-COMMANDS = (analyze_cmd, allan_cmd, batch_cmd, compare_cmd, info_cmd, model_cmd, simulate_cmd)
+COMMANDS = (
+    analyze_cmd,
+    allan_cmd,
+    batch_cmd,
+    compare_cmd,
+    info_cmd,
+    model_cmd,
+    paper_cmd,
+    simulate_cmd,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
