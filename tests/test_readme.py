@@ -66,6 +66,7 @@ def test_python_tour_runs() -> None:
         "imunoise.io.mdf",
         "imunoise.io.can",
         "imunoise.filters",
+        "imunoise.cli.denoise_cmd",
     ],
 )
 def test_docstring_examples(name: str) -> None:

@@ -9,6 +9,7 @@ from imunoise.cli import (
     allan_cmd,
     analyze_cmd,
     batch_cmd,
+    denoise_cmd,
     info_cmd,
     model_cmd,
     simulate_cmd,
@@ -16,7 +17,7 @@ from imunoise.cli import (
 
 __all__ = ["build_parser"]
 
-COMMANDS = (analyze_cmd, allan_cmd, batch_cmd, info_cmd, model_cmd, simulate_cmd)
+COMMANDS = (analyze_cmd, allan_cmd, batch_cmd, denoise_cmd, info_cmd, model_cmd, simulate_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:
