@@ -160,6 +160,38 @@ def test_parquet_output_and_a_model_json_per_channel(tmp_path: Path) -> None:
         np.testing.assert_allclose(got, _kf(raw[:, 1 + j], models[n]), rtol=0, atol=1e-12)
 
 
+def test_the_json_of_imunoise_model_is_a_model_file(tmp_path: Path) -> None:
+    f, _ = _log(tmp_path)
+    mjson = tmp_path / "model.json"
+    fast = ["--max-samples", "3000", "--arma-max", "0,0", "--outliers", "none", "--trend", "none"]
+    assert main(["model", str(f), *fast, "--json", str(mjson)]) == 0
+    doc = json.loads(mjson.read_text())
+    out = tmp_path / "den.npy"
+    assert main(["denoise", str(f), "--model", str(mjson), "--out", str(out)]) == 0
+    data = np.load(out)
+    raw = np.loadtxt(f, delimiter=",", skiprows=2)
+    for j, n in enumerate(("gx", "gy")):
+        ss = doc["channels"][n]["state_space"]
+        model = StateSpace(ss["A"], ss["H"], ss["Q"], ss["R"], ss["x0"], ss["P0"])
+        np.testing.assert_allclose(data[:, 3 + j], _kf(raw[:, 1 + j], model), rtol=0, atol=1e-12)
+
+
+def test_a_near_zero_r_is_flagged_for_the_particle_filter(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # As the ML fit finds on quantized gyro logs: all the noise in Q, R ~ 0.
+    f, _ = _log(tmp_path)
+    mfile = tmp_path / "model.json"
+    mfile.write_text(json.dumps(StateSpace.ar([0.2], q=1e-5, r=1e-16).to_dict()))
+    out = tmp_path / "den.npy"
+    args = ["denoise", str(f), "--model", str(mfile), "--filter", "pf", "--particles", "100"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert capsys.readouterr().out.count("nearly 0 against the channel's variance") == 2
+    mfile.write_text(json.dumps(StateSpace.ar([0.2], q=1e-5, r=1e-5).to_dict()))
+    assert main([*args, "--out", str(out)]) == 0
+    assert "nearly 0" not in capsys.readouterr().out
+
+
 def test_auto_model_finds_the_order_by_pacf(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -434,6 +434,13 @@ def run(args: argparse.Namespace) -> int:
             ),
             f"  model  {how}: {_describe_model(model, u)}",
         ]
+        if "pf" in filters and model.R[0, 0] < 1e-6 * float(np.var(x)):
+            lines.append(
+                f"  note   R is {model.R[0, 0]:.3g} ({u})^2, nearly 0 against the channel's "
+                f"variance {np.var(x):.3g} ({u})^2: the particle weights collapse onto one "
+                "particle, so its output and log-likelihood are unreliable; the Kalman filter "
+                "is exact for this model"
+            )
         lines += [
             f"  {s.filter:<4}   std {_g(s.std)} {u} against the input's {_g(sd)} {u} "
             f"(ratio {_g(s.std / sd if sd else math.nan)}); DC gain {s.dc_gain:.4g} "
