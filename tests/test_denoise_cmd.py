@@ -112,7 +112,9 @@ def test_dc_gain_printed_is_the_steady_state_filters_and_matches_a_long_step(
     assert gains[0] == pytest.approx(step, rel=1e-3)
 
 
-def test_all_filters_pf_agrees_with_kf_and_csv_round_trips(tmp_path: Path) -> None:
+def test_all_filters_pf_agrees_with_kf_and_csv_round_trips(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     f, _ = _log(tmp_path)
     out = tmp_path / "den.csv"
     args = ["denoise", str(f), "--filter", "all", "--particles", "4000", "--out", str(out)]
@@ -136,6 +138,13 @@ def test_all_filters_pf_agrees_with_kf_and_csv_round_trips(tmp_path: Path) -> No
         assert rms < 0.1
         # The adaptive filter starts from the true-ish R: it stays near the KF.
         assert np.std(data[:, base + 1] - data[:, base]) < 0.5 * np.std(z - data[:, base])
+    # The particle filter's DC gain, measured on a step, is the Kalman filter's exact one
+    # (a linear Gaussian model); the mean of 1000 steps leaves well under 0.02 of error.
+    text = capsys.readouterr().out
+    kf_gain = [float(g) for g in re.findall(r"DC gain ([0-9.e+-]+) \(sum", text)]
+    pf_gain = [float(g) for g in re.findall(r"pf .*DC gain ([0-9.e+-]+) \(measured", text)]
+    assert len(kf_gain) == len(pf_gain) == 2
+    np.testing.assert_allclose(pf_gain, kf_gain, rtol=0, atol=0.02)
 
 
 def test_parquet_output_and_a_model_json_per_channel(tmp_path: Path) -> None:
