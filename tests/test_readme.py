@@ -69,6 +69,7 @@ def test_python_tour_runs() -> None:
         "imunoise.compare",
         "imunoise.paper",
         "imunoise.report.compare_plots",
+        "imunoise.cli.denoise_cmd",
     ],
 )
 def test_docstring_examples(name: str) -> None:
