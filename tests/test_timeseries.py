@@ -226,3 +226,22 @@ def test_the_disturbance_in_adis16405_recording_4_is_flagged() -> None:
     assert counts[0] == 12
     assert max(counts) == 56
     assert all(c <= 56 for c in counts)
+
+
+def test_noisy_ar_fit_does_not_depend_on_the_unit() -> None:
+    # The same AR(1) + noise series in deg/s and in rad/s (variance ~1e-6):
+    # the same phi, and Q, R, the likelihood scaled as the unit says.
+    rng = np.random.default_rng(12)
+    n = 4000
+    x = np.zeros(n)
+    for k in range(1, n):
+        x[k] = 0.9 * x[k - 1] + rng.standard_normal()
+    z = x + 2.0 * rng.standard_normal(n)
+    a = timeseries.fit_ar_noise(z)
+    c = 1e-3
+    b = timeseries.fit_ar_noise(c * z)
+    assert b.coefficients[0] == pytest.approx(a.coefficients[0], abs=1e-4)
+    assert b.q == pytest.approx(a.q * c * c, rel=1e-3)
+    assert b.r == pytest.approx(a.r * c * c, rel=1e-3)
+    assert b.llf == pytest.approx(a.llf - n * np.log(c), rel=1e-6)
+    assert a.coefficients[0] == pytest.approx(0.9, abs=4 * a.stderr[0] + 0.01)

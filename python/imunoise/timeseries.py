@@ -665,6 +665,12 @@ def fit_ar_noise(x: npt.ArrayLike, order: int = 1) -> NoisyArFit:
     trend="n")``, stationarity enforced, standard errors from the outer
     product of gradients. See the module docstring for why a plain AR fit
     of the noisy series is not the same model.
+
+    The series is divided by its standard deviation before the fit, and
+    the variances, their standard errors and the likelihood are scaled
+    back: statsmodels' optimiser stops far from the optimum (and still
+    reports convergence) on series whose variance is ~1e-6, as a gyro's is
+    in rad/s, so the result must not depend on the unit.
     """
     from statsmodels.tools.sm_exceptions import ConvergenceWarning  # noqa: PLC0415
     from statsmodels.tsa.statespace.sarimax import SARIMAX  # noqa: PLC0415 (heavy import)
@@ -673,10 +679,15 @@ def fit_ar_noise(x: npt.ArrayLike, order: int = 1) -> NoisyArFit:
         raise InvalidParameterError(f"the AR state needs order >= 1 (got {order})")
     a = series(x, f"the AR({order}) + noise fit", min_length=2)
     _need(a.size, order + 2, f"the AR({order}) + noise fit")
+    scale = float(np.std(a))
+    if not scale > 0.0:
+        raise FitError(f"the AR({order}) + noise fit needs a series that varies")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            res = SARIMAX(a, order=(order, 0, 0), measurement_error=True, trend="n").fit(disp=False)
+            res = SARIMAX(
+                a / scale, order=(order, 0, 0), measurement_error=True, trend="n"
+            ).fit(disp=False)
         except (np.linalg.LinAlgError, ValueError) as e:
             raise FitError(f"the AR({order}) + noise fit failed: {e}") from None
     mle = res.mle_retvals or {}
@@ -686,17 +697,20 @@ def fit_ar_noise(x: npt.ArrayLike, order: int = 1) -> NoisyArFit:
     params = dict(zip(res.model.param_names, np.asarray(res.params), strict=True))
     bse = dict(zip(res.model.param_names, np.asarray(res.bse), strict=True))
     names = [f"ar.L{j}" for j in range(1, order + 1)]
+    var = scale * scale
+    # x = scale * u: each sample's density gains a factor 1/scale.
+    shift = float(res.nobs) * math.log(scale)
     return NoisyArFit(
         order=order,
         coefficients=tuple(float(params[k]) for k in names),
         stderr=tuple(float(bse[k]) for k in names),
-        q=float(params["sigma2"]),
-        q_stderr=float(bse["sigma2"]),
-        r=float(params["var.measurement_error"]),
-        r_stderr=float(bse["var.measurement_error"]),
-        llf=float(res.llf),
-        aic=float(res.aic),
-        bic=float(res.bic),
+        q=float(params["sigma2"]) * var,
+        q_stderr=float(bse["sigma2"]) * var,
+        r=float(params["var.measurement_error"]) * var,
+        r_stderr=float(bse["var.measurement_error"]) * var,
+        llf=float(res.llf) - shift,
+        aic=float(res.aic) + 2.0 * shift,
+        bic=float(res.bic) + 2.0 * shift,
         nobs=int(res.nobs),
         converged=converged,
         cov_type=str(res.cov_type),
