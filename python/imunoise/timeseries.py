@@ -685,9 +685,9 @@ def fit_ar_noise(x: npt.ArrayLike, order: int = 1) -> NoisyArFit:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            res = SARIMAX(
-                a / scale, order=(order, 0, 0), measurement_error=True, trend="n"
-            ).fit(disp=False)
+            res = SARIMAX(a / scale, order=(order, 0, 0), measurement_error=True, trend="n").fit(
+                disp=False
+            )
         except (np.linalg.LinAlgError, ValueError) as e:
             raise FitError(f"the AR({order}) + noise fit failed: {e}") from None
     mle = res.mle_retvals or {}
