@@ -404,12 +404,13 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
         boot = np.zeros((bootstrap, 5))
         for b in range(bootstrap):
             boot[b, used] = _wnnls(f[:, used], draws[b], edf, start=model)
-    # Fisher information of the used coefficients under the chi-squared law
-    # with the effective degrees of freedom: sum of edf/(2 m^2) f f'.
-    fu = f[:, used]
-    info = (fu * (edf_eff / (2.0 * np.maximum(model, 1e-300) ** 2))[:, None]).T @ fu
     cov = np.zeros((5, 5))
-    cov[np.ix_(used, used)] = np.linalg.pinv(info)
+    if boot is None:
+        # Fisher information of the used coefficients under the chi-squared
+        # law with the effective degrees of freedom: sum of edf/(2 m^2) f f'.
+        fu = f[:, used]
+        info = (fu * (edf_eff / (2.0 * np.maximum(model, 1e-300) ** 2))[:, None]).T @ fu
+        cov[np.ix_(used, used)] = np.linalg.pinv(info)
     z = float(stats.norm.ppf(0.5 + ci / 2.0))
     lo_q, hi_q = (1.0 - ci) / 2.0, 1.0 - (1.0 - ci) / 2.0
     terms = {}
@@ -462,7 +463,6 @@ def _slopes(
         lt, la = np.log10(tau), np.log10(adev)
     slope = np.gradient(la, lt)
     terms: dict[str, NoiseTerm] = {}
-    model = np.zeros_like(tau)
     for sym, (s, read_at) in _SLOPES.items():
         i = int(np.nanargmin(np.abs(slope - s)))
         if not abs(slope[i] - s) <= 0.25:

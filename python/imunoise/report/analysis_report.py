@@ -6,38 +6,31 @@ import html
 from pathlib import Path
 from typing import Any
 
-from imunoise.analysis import Analysis
+from imunoise.analysis import Analysis, ChannelAnalysis
 from imunoise.report.files import write_text
 
-__all__ = ["markdown", "print_tables", "table", "write_report"]
+__all__ = ["markdown", "print_tables", "write_report"]
 
 
-def _fmt(v: float | None, ci: tuple[float, float] | None) -> str:
-    if v is None:
-        return "-"
-    if ci is None:
-        return f"{v:.4g}"
-    return f"{v:.4g} [{ci[0]:.3g}, {ci[1]:.3g}]"
+def _rows(c: ChannelAnalysis) -> list[tuple[str, str, str, str, str]]:
+    """(term, value, interval, unit, read at / why not) of one channel's table.
 
+    The terms in engineering units, then the continuous and discrete forms;
+    the same rows serve the terminal and the Markdown report.
+    """
 
-def table(analysis: Analysis) -> str:
-    """Per-channel terms in engineering units, continuous and discrete forms."""
-    out = []
-    for c in analysis.channels.values():
-        m = c.model
-        out.append(
-            f"{c.name} ({c.sensor}, mean {c.mean:.6g} {c.unit}), method {m.method}, "
-            f"{m.ci:g} intervals"
-        )
-        for sym, t in m.terms.items():
-            val = _fmt(t.value, t.ci)
-            where = f"at {t.tau_s:.3g} s" if t.tau_s else ""
-            tail = t.reason if t.value is None and t.reason else where
-            out.append(f"  {sym}  {t.name:<25} {val:>36} {t.unit:<14} {tail}")
-        for key, fig in {**m.continuous, **m.discrete}.items():
-            out.append(f"  {key:<28} {_fmt(fig.value, fig.ci):>36} {fig.unit:<16} {fig.form}")
-    out.extend(f"note: {n}" for n in analysis.notes)
-    return "\n".join(out)
+    def cells(v: float | None, ci: tuple[float, float] | None) -> tuple[str, str]:
+        val = "-" if v is None else f"{v:.4g}"
+        return val, "" if ci is None else f"{ci[0]:.4g} - {ci[1]:.4g}"
+
+    rows = []
+    for sym, t in c.model.terms.items():
+        read_at = f"{t.tau_s:.3g} s" if t.tau_s else ""
+        why = (t.reason or "") if t.value is None else read_at
+        rows.append((f"{sym} {t.name}", *cells(t.value, t.ci), t.unit, why))
+    for key, f in {**c.model.continuous, **c.model.discrete}.items():
+        rows.append((key, *cells(f.value, f.ci), f.unit, f.form))
+    return rows
 
 
 def print_tables(analysis: Analysis, file: Any = None) -> None:
@@ -55,19 +48,8 @@ def print_tables(analysis: Analysis, file: Any = None) -> None:
         )
         for col in ("term", "value", "interval", "unit", "read at / why not"):
             t.add_column(col)
-        for sym, term in m.terms.items():
-            ci = "" if term.ci is None else f"{term.ci[0]:.4g} - {term.ci[1]:.4g}"
-            val = "-" if term.value is None else f"{term.value:.4g}"
-            why = (
-                (term.reason or "")
-                if term.value is None
-                else (f"{term.tau_s:.3g} s" if term.tau_s else "")
-            )
-            t.add_row(f"{sym} {term.name}", val, ci, term.unit, why)
-        for key, fig in {**m.continuous, **m.discrete}.items():
-            ci = "" if fig.ci is None else f"{fig.ci[0]:.4g} - {fig.ci[1]:.4g}"
-            val = "-" if fig.value is None else f"{fig.value:.4g}"
-            t.add_row(key, val, ci, fig.unit, fig.form)
+        for row in _rows(c):
+            t.add_row(*row)
         console.print(t)
     for n in analysis.notes:
         console.print(f"note: {n}")
@@ -87,14 +69,7 @@ def markdown(analysis: Analysis, images: dict[str, str], settings: dict[str, Any
         "|---|---|---|---|---|---|",
     ]
     for c in analysis.channels.values():
-        for sym, t in c.model.terms.items():
-            ci = "" if t.ci is None else f"{t.ci[0]:.4g} - {t.ci[1]:.4g}"
-            val = "-" if t.value is None else f"{t.value:.4g}"
-            why = (t.reason or "") if t.value is None else (f"{t.tau_s:.3g} s" if t.tau_s else "")
-            lines.append(f"| {c.name} | {sym} ({t.name}) | {val} | {ci} | {t.unit} | {why} |")
-        for key, f in {**c.model.continuous, **c.model.discrete}.items():
-            val = "-" if f.value is None else f"{f.value:.4g}"
-            lines.append(f"| {c.name} | {key} | {val} | | {f.unit} | {f.form} |")
+        lines += [f"| {c.name} | {' | '.join(row)} |" for row in _rows(c)]
     timing = analysis.input.get("timing")
     if timing:
         lines += ["", "## Timing of the input", ""]

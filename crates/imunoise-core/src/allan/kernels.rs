@@ -248,22 +248,8 @@ const TILE: usize = 1 << 10;
 /// cut into fixed tasks that run in parallel and are added up in order, so
 /// the result does not depend on the number of threads.
 fn fused(x: &[f64], ms: &[usize], ns: &[usize], order: u32) -> Vec<f64> {
-    let zeros = vec![0; ms.len()];
-    fused_ranges(x, ms, &zeros, ns, order)
-}
-
-/// [`fused`] over `i` in `lo[j] .. hi[j]` for factor `ms[j]` (the streaming
-/// accumulator's window of a long log).
-pub(super) fn fused_ranges(
-    x: &[f64],
-    ms: &[usize],
-    lo: &[usize],
-    hi: &[usize],
-    order: u32,
-) -> Vec<f64> {
-    let first = lo.iter().copied().min().unwrap_or(0);
-    let longest = hi.iter().copied().max().unwrap_or(0);
-    let starts: Vec<usize> = (first..longest.max(first)).step_by(TASK).collect();
+    let longest = ns.iter().copied().max().unwrap_or(0);
+    let starts: Vec<usize> = (0..longest).step_by(TASK).collect();
     let partial: Vec<Vec<f64>> = starts
         .par_iter()
         .map(|&t0| {
@@ -272,12 +258,10 @@ pub(super) fn fused_ranges(
             let mut i0 = t0;
             while i0 < t1 {
                 let i1 = (i0 + TILE).min(t1);
-                for (j, (&m, &n)) in ms.iter().zip(hi).enumerate() {
-                    let s0 = i0.max(lo[j]);
-                    if s0 >= n || s0 >= i1 {
+                for (j, (&m, &n)) in ms.iter().zip(ns).enumerate() {
+                    if i0 >= n {
                         continue;
                     }
-                    let i0 = s0;
                     let len = i1.min(n) - i0;
                     let a = &x[i0..i0 + len];
                     let b = &x[i0 + m..i0 + m + len];

@@ -574,35 +574,41 @@ pub struct MultiScan {
     scans: Vec<Scan>,
 }
 
-fn columns(chunk: ndarray::ArrayView2<'_, f64>) -> Vec<Vec<f64>> {
-    chunk.columns().into_iter().map(|c| c.to_vec()).collect()
+/// `f(item, column)` for each channel's item and its column of `chunk`,
+/// the channels in parallel; the first error, wrapped with its channel.
+fn per_column<T: Send>(
+    items: &mut [T],
+    chunk: ndarray::ArrayView2<'_, f64>,
+    f: impl Fn(&mut T, &[f64]) -> Result<(), Error> + Sync,
+) -> Result<(), Error> {
+    use rayon::prelude::*;
+    if chunk.ncols() != items.len() {
+        return Err(Error::InvalidParameter(format!(
+            "a chunk has {} channels, the first had {}",
+            chunk.ncols(),
+            items.len()
+        )));
+    }
+    let cols: Vec<Vec<f64>> = chunk.columns().into_iter().map(|c| c.to_vec()).collect();
+    items
+        .par_iter_mut()
+        .zip(cols.par_iter())
+        .enumerate()
+        .try_for_each(|(c, (item, col))| {
+            f(item, col).map_err(|e| Error::InChannel {
+                channel: c,
+                source: Box::new(e),
+            })
+        })
 }
 
 impl MultiScan {
     /// Adds the next `(rows, channels)` chunk.
     pub fn push(&mut self, chunk: ndarray::ArrayView2<'_, f64>) -> Result<(), Error> {
-        use rayon::prelude::*;
         if self.scans.is_empty() {
             self.scans = vec![Scan::default(); chunk.ncols()];
         }
-        if chunk.ncols() != self.scans.len() {
-            return Err(Error::InvalidParameter(format!(
-                "a chunk has {} channels, the first had {}",
-                chunk.ncols(),
-                self.scans.len()
-            )));
-        }
-        let cols = columns(chunk);
-        self.scans
-            .par_iter_mut()
-            .zip(cols.par_iter())
-            .enumerate()
-            .try_for_each(|(c, (s, col))| {
-                s.push(col).map_err(|e| Error::InChannel {
-                    channel: c,
-                    source: Box::new(e),
-                })
-            })
+        per_column(&mut self.scans, chunk, Scan::push)
     }
 
     /// Samples seen per channel.
@@ -637,19 +643,7 @@ pub struct MultiSweep {
 impl MultiSweep {
     /// Adds the next `(rows, channels)` chunk (the same as pass 1's).
     pub fn push(&mut self, chunk: ndarray::ArrayView2<'_, f64>) -> Result<(), Error> {
-        use rayon::prelude::*;
-        if chunk.ncols() != self.sweeps.len() {
-            return Err(Error::InvalidParameter(format!(
-                "a chunk has {} channels, pass 1 had {}",
-                chunk.ncols(),
-                self.sweeps.len()
-            )));
-        }
-        let cols = columns(chunk);
-        self.sweeps
-            .par_iter_mut()
-            .zip(cols.par_iter())
-            .try_for_each(|(s, col)| s.push(col))
+        per_column(&mut self.sweeps, chunk, Sweep::push)
     }
 
     /// Every channel's points (see [`Sweep::finish`]).
