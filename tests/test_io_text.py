@@ -205,3 +205,37 @@ def test_quoted_header_and_fields(tmp_path: Path) -> None:
     rec = imunoise.read(f)
     assert rec["gx"].tolist() == [0.5, 0.25, 0.001]
     assert rec.rate == pytest.approx(100.0)
+
+
+def test_a_large_log_equals_numpy_loadtxt_exactly(tmp_path: Path) -> None:
+    # About 6 MB, so the core parser splits it into pieces parsed in parallel;
+    # every digit printed with %.17g must come back bit for bit (strtod's rounding).
+    rng = np.random.default_rng(3)
+    n = 60_000
+    data = np.column_stack([np.arange(n) / 100.0, rng.standard_normal((n, 3)) * 1e-3])
+    f = tmp_path / "big.csv"
+    with f.open("w") as out:
+        out.write("t,gx,gy,gz\n")
+        np.savetxt(out, data, delimiter=",", fmt="%.17g")
+    rec = imunoise.read(f, gyro_units="rad/s")
+    want = np.loadtxt(f, delimiter=",", skiprows=1)
+    assert np.array_equal(rec.time, want[:, 0])
+    assert np.array_equal(rec.values, want[:, 1:])
+    assert rec.values.flags.f_contiguous
+    assert not rec.values.flags.writeable
+
+
+def test_an_error_deep_in_a_large_log_names_its_line(tmp_path: Path) -> None:
+    f = tmp_path / "deep.csv"
+    lines = ["t,gx"] + [f"{i / 100:.2f},{i % 7 * 0.1:.1f}" for i in range(300_000)]
+    lines[250_001] = "2500.00,1.2.3"
+    f.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ReadError, match=r"line 250002, column 'gx': '1\.2\.3' is not a number"):
+        imunoise.read(f, gyro_units="rad/s")
+
+
+def test_blank_lines_in_the_data_are_skipped(tmp_path: Path) -> None:
+    f = tmp_path / "gaps.csv"
+    f.write_text("t,gx\n0,1\n\n0.01,2\r\n   \n0.02,3\n")
+    rec = imunoise.read(f, gyro_units="rad/s")
+    assert rec["gx"].tolist() == [1.0, 2.0, 3.0]

@@ -30,6 +30,14 @@ def edf_greenhall(
     alpha: int, d: int, m: int, n_phase: int, overlapping: bool, modified: bool
 ) -> float | None: ...
 def allan_kinds() -> list[str]: ...
+def parse_text(
+    data: npt.NDArray[np.uint8],
+    columns: int,
+    delimiter: int | None = None,
+    trailing: bool = False,
+    first_line: int = 1,
+    whole: bool = True,
+) -> tuple[npt.NDArray[np.float64], int, int]: ...
 def simulate(
     rate: float,
     samples: int,

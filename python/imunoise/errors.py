@@ -32,6 +32,7 @@ __all__ = [
     "ReadError",
     "SchedulerError",
     "ShapeError",
+    "TextParseError",
     "TimestampError",
     "TooShortError",
     "UnsupportedFormatError",
@@ -72,6 +73,25 @@ class FitError(InputError):
 
 class ReadError(InputError):
     """A log cannot be read: missing, empty, not a table of numbers (names file and place)."""
+
+
+class TextParseError(ReadError):
+    """A field of a text table is not a number, or a line has the wrong number of fields.
+
+    Raised by the core's text parser with ``line`` (1-based, in the file),
+    ``column`` (0-based; None for a wrong field count) and ``text`` (the
+    field or the line); the text reader turns it into a message that names
+    the file and the column.
+    """
+
+    def __init__(
+        self, message: str, line: int = 0, column: int | None = None, text: str = ""
+    ) -> None:
+        """Keep the message and where the problem is."""
+        super().__init__(message)
+        self.line = line
+        self.column = column
+        self.text = text
 
 
 class CorruptFileError(ReadError):

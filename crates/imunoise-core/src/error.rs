@@ -56,6 +56,29 @@ pub enum Error {
     /// definiteness while filtering. The message says which and what to do.
     #[error("{0}")]
     NotPositiveDefinite(String),
+    /// A field of a text table is not a number. `line` is 1-based in the
+    /// file, `column` 0-based; `field` is the text found.
+    #[error("line {line}, column {column}: {field:?} is not a number")]
+    NotANumber {
+        /// 1-based line of the file.
+        line: usize,
+        /// 0-based field of the line.
+        column: usize,
+        /// The field's text (at most 80 bytes).
+        field: String,
+    },
+    /// A line of a text table has more or fewer fields than the table.
+    #[error("line {line} has {found} fields, not {expected}: {text:?}")]
+    FieldCount {
+        /// 1-based line of the file.
+        line: usize,
+        /// Fields of the table.
+        expected: usize,
+        /// Fields on the line.
+        found: usize,
+        /// The line (at most 80 bytes).
+        text: String,
+    },
     /// An error in one channel of multi-channel data.
     #[error("channel {channel}: {source}")]
     InChannel {

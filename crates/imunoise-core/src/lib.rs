@@ -12,6 +12,7 @@
 //!   Kalman (Sage-Husa, innovation-based) and particle filters, and the
 //!   resamplers, on a small dense linear Gaussian model.
 //! * [`sum`]: compensated summation, so that long logs keep their digits.
+//! * [`text`]: delimited text of numbers parsed in parallel into columns.
 //!
 //! ```
 //! use imunoise_core::allan::{self, Input, Kind, NoiseChoice, Options};
@@ -34,5 +35,6 @@ pub mod error;
 pub mod filter;
 pub mod simulate;
 pub mod sum;
+pub mod text;
 
 pub use error::Error;

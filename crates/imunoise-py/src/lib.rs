@@ -14,12 +14,14 @@ use pyo3::prelude::*;
 
 mod filters;
 mod stream;
+mod text;
 
 mod errors {
     pyo3::import_exception!(imunoise.errors, NonFiniteError);
     pyo3::import_exception!(imunoise.errors, TooShortError);
     pyo3::import_exception!(imunoise.errors, InvalidParameterError);
     pyo3::import_exception!(imunoise.errors, ShapeError);
+    pyo3::import_exception!(imunoise.errors, TextParseError);
 }
 
 /// The exception class for a core error, keeping its kind through the
@@ -35,6 +37,14 @@ pub(crate) fn to_py(err: &Error) -> PyErr {
             errors::NonFiniteError::new_err(msg)
         }
         Error::Shape(_) => errors::ShapeError::new_err(msg),
+        Error::NotANumber {
+            line,
+            column,
+            field,
+        } => errors::TextParseError::new_err((msg, *line, Some(*column), field.clone())),
+        Error::FieldCount { line, text, .. } => {
+            errors::TextParseError::new_err((msg, *line, None::<usize>, text.clone()))
+        }
         Error::TooShort { .. } => errors::TooShortError::new_err(msg),
         Error::InvalidParameter(_) | Error::NotPositiveDefinite(_) | Error::InChannel { .. } => {
             errors::InvalidParameterError::new_err(msg)
@@ -213,6 +223,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(allan_kinds, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<stream::AllanStream>()?;
+    m.add_function(wrap_pyfunction!(text::parse_text, m)?)?;
     filters::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

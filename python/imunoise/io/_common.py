@@ -176,6 +176,8 @@ class Table:
     ``time_unit``: a time column the format knows (ROS stamps in ns).
     ``rate``: a rate the file states (an R ``freq`` attribute), Hz.
     ``where(i)``: where sample ``i`` is in the file, for messages.
+    ``owned``: the arrays are buffers the reader made (not a caller's memory
+    nor a file's map), so the Recording may keep them without a copy.
     """
 
     path: str
@@ -192,6 +194,7 @@ class Table:
     where: Callable[[int], str] = field(default=lambda i: f"sample {i}")
     notes: list[str] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
+    owned: bool = False
 
 
 @dataclass
@@ -412,17 +415,46 @@ def _units(
     return units
 
 
+def _adjacent(table: Table, picks: list[_Pick]) -> F64 | None:
+    """The picked columns as one (n, k) view, when they are adjacent rows of one owned block.
+
+    A text log parsed by the core is one ``(columns, n)`` block; when the
+    channels are consecutive columns of it (``t, gx, ..., az``), its rows
+    ``.T`` are the channels, column-major, with no copy.
+    """
+    if not table.owned or not picks:
+        return None
+    first = table.arrays[picks[0].index]
+    base = first.base if isinstance(first, np.ndarray) else None
+    idx = [p.index for p in picks]
+    if base is None or base.ndim != 2 or idx != list(range(idx[0], idx[0] + len(idx))):
+        return None
+    cols = [table.arrays[i] for i in idx]
+    if any(not isinstance(c, np.ndarray) or c.base is not base for c in cols):
+        return None
+    if base.shape[0] != len(table.arrays):
+        return None
+    view: F64 = base[idx[0] : idx[-1] + 1].T
+    return view
+
+
 def _values(
     table: Table, picks: list[_Pick], units: list[Unit | None]
 ) -> tuple[F64, list[Channel]]:
     """The (n, k) SI samples and their channels."""
     n = table.arrays[0].shape[0]
-    values = np.empty((n, len(picks)), dtype=np.float64, order="F")  # each channel contiguous
+    values = _adjacent(table, picks)
+    in_place = values is not None
+    if values is None:
+        values = np.empty((n, len(picks)), dtype=np.float64, order="F")  # channels contiguous
     channels = []
     for j, (p, u) in enumerate(zip(picks, units, strict=True)):
         col = table.arrays[p.index]
         source = table.names[p.index]
-        if isinstance(col, Chunked):
+        if in_place:
+            if u is not None and u.factor != 1.0:
+                values[:, j] *= u.factor
+        elif isinstance(col, Chunked):
             col.into(values[:, j], 1.0 if u is None else u.factor)
         elif u is None:
             values[:, j] = col
@@ -463,7 +495,8 @@ def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]
             "(the rate nearest 200 Hz); give time_unit= (--time-unit) to say otherwise"
         )
     if factor == 1.0:  # the reader's own array: no copy needed, the Recording freezes it
-        return raw if isinstance(table.arrays[time_index], Chunked) else raw.copy()
+        own = table.owned or isinstance(table.arrays[time_index], Chunked)
+        return raw if own else raw.copy()
     return raw * factor
 
 

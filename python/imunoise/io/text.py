@@ -1,14 +1,23 @@
-r"""Delimited text logs (CSV, TSV, semicolon, whitespace), read with pyarrow's CSV reader.
+r"""Delimited text logs (CSV, TSV, semicolon, whitespace): the core's parallel parser.
 
 The layout is found from the first 64 KiB: leading lines that start with
 ``#`` or ``//`` are comments; the delimiter is ``,``, tab or ``;`` if the
 first data line has one, else runs of blanks; the first line is a header
 when one of its fields is not a number, and a second non-numeric line right
-under it is read as the units of the columns (``deg/s,deg/s,...``). Every
-column is parsed as float64 by pyarrow (multi-threaded, in C++), so a
-column holding text is refused with its name and line; empty fields and
-``nan`` become NaN. A whitespace-separated file with runs of blanks or
-blanks at the line ends is squeezed to single blanks on the fly, in blocks.
+under it is read as the units of the columns (``deg/s,deg/s,...``).
+
+The data lines are then parsed by the Rust core (``imunoise._core.parse_text``)
+straight from a read-only memory map, on every core: the bytes are cut into
+pieces at line ends, each piece's lines are counted, and each piece parses
+into its own rows of one ``(columns, rows)`` float64 block, which becomes the
+Recording's values without another copy when the channels are adjacent
+columns. Numbers are correctly rounded (the same float64 as ``strtod``);
+empty fields and ``nan``, ``NA``, ``null``... become NaN; a field holding
+text, or a line with another number of fields, is refused with its line and
+column. A file whose data lines hold quotes goes to pyarrow's CSV reader.
+Why not pyarrow for all: on two cores it reads a 1e7-row IMU log at about
+250 MB/s, slower than pandas; the numbers-only parser is several times
+faster (``benchmarks/read.py``).
 
 >>> import tempfile, pathlib, imunoise
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
@@ -28,7 +37,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pacsv
 
-from imunoise.errors import ReadError
+from imunoise import _core
+from imunoise.errors import ReadError, TextParseError
 from imunoise.io._common import Chunked, Table, recognise_time
 from imunoise.units import parse_unit
 
@@ -146,17 +156,31 @@ def _sniff(path: Path) -> dict[str, Any]:
     trailing = delim != " " and lines[min(1, len(lines) - 1) if header else 0].rstrip().endswith(
         delim
     )
+    offset = _offset(raw, skip)
     return {
         "delim": delim,
         "squeeze": squeeze,
+        "offset": offset,
         "names": names,
         "units": units,
         "skip": skip,
         "trailing": trailing,
-        "quotes": '"' in text,
+        # Quotes in the data lines (not just the header) need the general CSV reader.
+        "quotes": offset is None or b'"' in raw[offset:],
         "ncols": len(fields),
         "data_lines": len(lines) - (1 if header else 0),
     }
+
+
+def _offset(raw: bytes, skip: int) -> int | None:
+    """Byte offset of line ``skip`` (0-based) in ``raw``, None if it is not in it."""
+    pos = 0
+    for _ in range(skip):
+        nl = raw.find(b"\n", pos)
+        if nl < 0:
+            return None
+        pos = nl + 1
+    return pos
 
 
 def _header(
@@ -228,27 +252,58 @@ def _arrow_error(path: Path, layout: dict[str, Any], col_names: list[str], msg: 
     return ReadError(f"{path}: not a readable table ({msg.splitlines()[0]})")
 
 
-def read_table(path: Path) -> Table:
-    """Every column of the text file ``path`` as float64, with names, units and line numbers."""
-    layout = _sniff(path)
+def _col_names(layout: dict[str, Any]) -> list[str]:
+    """A name for every field of a line: the header's, or ``column j``."""
     names = layout["names"]
-    ncols = len(names) if names is not None else layout["ncols"]
-    col_names = _unique(names) if names is not None else [f"column {j}" for j in range(ncols)]
-    if layout["trailing"] and names is None:
-        col_names.append("__trailing")
-    include = [c for c in col_names if not c.startswith("__")]
+    if names is not None:
+        return _unique(names)
+    out = [f"column {j}" for j in range(layout["ncols"])]
+    if layout["trailing"]:
+        out[-1] = "__trailing"  # the empty field after a line-ending delimiter
+    return out
+
+
+def _parse_error(path: Path, layout: dict[str, Any], col_names: list[str], e: Any) -> ReadError:
+    """The ReadError, naming file, line and column, for the core parser's TextParseError."""
+    if e.column is not None:
+        return ReadError(
+            f"{path}: line {e.line}, column {col_names[e.column]!r}: {e.text!r} is not a number; "
+            "fix or remove that line"
+        )
+    first = "header" if layout["names"] else "first line"
+    return ReadError(
+        f"{path}: line {e.line} has a different number of fields than the "
+        f"{len(col_names)} of the {first} ({e.text[:60]!r}); fix or remove that line"
+    )
+
+
+def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndarray[Any, Any]:
+    """Every column, ``(columns, rows)`` float64, parsed by the core on all cores.
+
+    The file is memory-mapped (read-only: never modified, and its pages are
+    the system's cache, not this process's memory).
+    """
+    data = np.memmap(path, dtype=np.uint8, mode="r")
+    delim = None if layout["delim"] == " " else ord(layout["delim"])
+    try:
+        values, _, _ = _core.parse_text(
+            data[layout["offset"] :], len(col_names), delim, first_line=layout["skip"] + 1
+        )
+    except TextParseError as e:
+        raise _parse_error(path, layout, col_names, e) from None
+    finally:
+        del data
+    return values
+
+
+def _arrow(path: Path, layout: dict[str, Any], col_names: list[str]) -> list[Chunked]:
+    """Every column as pyarrow's blocks: the general reader, for quoted fields."""
     read_opts = pacsv.ReadOptions(
         skip_rows=layout["skip"], column_names=col_names, block_size=1 << 24
     )
-    # Without quotes in the first 64 KiB, the tokenizer need not look for them (faster).
-    quote: str | bool = '"' if layout["quotes"] else False
-    parse_opts = pacsv.ParseOptions(
-        delimiter=layout["delim"], quote_char=quote, double_quote=bool(quote)
-    )
+    parse_opts = pacsv.ParseOptions(delimiter=layout["delim"], quote_char='"', double_quote=True)
     convert = pacsv.ConvertOptions(
-        column_types=dict.fromkeys(col_names, pa.float64()),
-        null_values=_NULLS,
-        include_columns=include,
+        column_types=dict.fromkeys(col_names, pa.float64()), null_values=_NULLS
     )
     source: Any = _Squeezed(path) if layout["squeeze"] else path
     try:
@@ -263,12 +318,33 @@ def read_table(path: Path) -> Table:
     finally:
         if layout["squeeze"]:
             source.close()
-    if table.num_rows == 0:
+    return [Chunked([_chunk(a) for a in table.column(c).chunks]) for c in col_names]
+
+
+def read_table(path: Path) -> Table:
+    """Every column of the text file ``path`` as float64, with names, units and line numbers.
+
+    Unquoted files (nearly every logger's) are parsed by the core's
+    parallel parser straight from a memory map; files with quoted fields by
+    pyarrow's CSV reader.
+    """
+    layout = _sniff(path)
+    names = layout["names"]
+    col_names = _col_names(layout)
+    keep = [j for j, c in enumerate(col_names) if not c.startswith("__")]
+    include = [col_names[j] for j in keep]
+    arrays: list[np.ndarray[Any, Any] | Chunked]
+    if layout["quotes"]:
+        columns = _arrow(path, layout, col_names)
+        arrays = [columns[j] for j in keep]
+        rows = columns[0].shape[0]
+    else:
+        block = _native(path, layout, col_names)
+        arrays = [block[j] for j in keep]
+        rows = block.shape[1]
+    if rows == 0:
         what = "a header only" if names is not None else "no data lines"
         raise ReadError(f"{path}: {what}, no samples; give a log with samples")
-    arrays: list[np.ndarray[Any, Any] | Chunked] = [
-        Chunked([_chunk(a) for a in table.column(c).chunks]) for c in include
-    ]
     units = {n: u for n, u in layout["units"].items() if n in include}
     skip = layout["skip"]
     out = Table(
@@ -279,6 +355,7 @@ def read_table(path: Path) -> Table:
         headerless=names is None,
         units=units,
         where=lambda i: f"line {skip + i + 1}",
+        owned=True,
         meta={
             "delimiter": "whitespace" if layout["delim"] == " " else layout["delim"],
             "header": names is not None,

@@ -1,0 +1,195 @@
+//! Delimited text of numbers (CSV, TSV, whitespace-separated logs), parsed
+//! in parallel into columns of `f64`.
+//!
+//! An IMU log in text is a long table of decimal numbers, one sample a
+//! line. [`parse`] takes the bytes after the header (a memory-mapped file
+//! or one block of it), cuts them into pieces at line ends, counts the
+//! lines of every piece, gives each piece its rows of every column, and
+//! parses the pieces on all cores. Every number is correctly rounded
+//! (the `fast-float2` crate: the same `f64` as `strtod`); an empty field or
+//! a null token (`nan`, `NA`, `N/A`, `null`, `None`, ...) becomes NaN;
+//! anything else is an [`Error::NotANumber`] naming its line and column,
+//! and a line with too few or too many fields an [`Error::FieldCount`].
+//! Blank lines are skipped; `\r\n` line ends are accepted.
+//!
+//! Quoting is not handled here: a file with quoted fields goes to a general
+//! CSV reader. The layout (delimiter, number of columns, where the data
+//! start) is found by the caller from the file's first lines.
+//!
+//! ```
+//! use imunoise_core::text::{parse, Delimiter, Layout};
+//!
+//! let layout = Layout { delimiter: Delimiter::Byte(b','), columns: 2, trailing: false };
+//! let out = parse(b"0,1.5\n0.01,nan\n\n0.02,-2e-3\n", &layout, 2, true).unwrap();
+//! assert_eq!(out.rows, 3);
+//! assert_eq!(out.column(0), &[0.0, 0.01, 0.02]);
+//! assert!(out.column(1)[1].is_nan() && out.column(1)[2] == -2e-3);
+//! ```
+
+mod line;
+mod number;
+
+use crate::Error;
+use rayon::prelude::*;
+
+/// What separates the fields of a line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delimiter {
+    /// One byte: `,`, `\t`, `;`.
+    Byte(u8),
+    /// Runs of blanks (spaces and tabs); blanks at the start and end of a
+    /// line are ignored.
+    Blanks,
+}
+
+/// The shape of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// The field separator.
+    pub delimiter: Delimiter,
+    /// Fields on every line.
+    pub columns: usize,
+    /// Every line may end with one extra delimiter (`1,2,3,`).
+    pub trailing: bool,
+}
+
+/// Columns parsed from a run of lines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parsed {
+    /// Data rows (blank lines are not rows).
+    pub rows: usize,
+    /// Column-major values: column `j` is `values[j * rows..(j + 1) * rows]`.
+    pub values: Vec<f64>,
+    /// Bytes of the input parsed (all of it, or up to its last line end).
+    pub consumed: usize,
+    /// Lines parsed, blank lines included (the line number of the next
+    /// block is `first_line + lines`).
+    pub lines: usize,
+}
+
+impl Parsed {
+    /// Column `j`, `(rows,)`.
+    #[must_use]
+    pub fn column(&self, j: usize) -> &[f64] {
+        &self.values[j * self.rows..(j + 1) * self.rows]
+    }
+}
+
+/// Smallest piece a thread is given, bytes.
+const MIN_PIECE: usize = 1 << 20;
+
+/// Parse `data`, whose first byte starts line `first_line` (1-based) of the
+/// file.
+///
+/// With `whole`, all of `data` is parsed (its last line may lack a line
+/// end). Without it, `data` is one block of a longer stream: only the
+/// lines up to its last `\n` are parsed, and [`Parsed::consumed`] says where
+/// the next block starts.
+pub fn parse(
+    data: &[u8],
+    layout: &Layout,
+    first_line: usize,
+    whole: bool,
+) -> Result<Parsed, Error> {
+    if layout.columns == 0 {
+        return Err(Error::InvalidParameter(
+            "a text table needs at least one column".into(),
+        ));
+    }
+    let end = if whole {
+        data.len()
+    } else {
+        memchr::memrchr(b'\n', data).map_or(0, |i| i + 1)
+    };
+    let data = &data[..end];
+    let bounds = piece_bounds(data, rayon::current_num_threads());
+    let pieces: Vec<&[u8]> = bounds.windows(2).map(|w| &data[w[0]..w[1]]).collect();
+    let counts: Vec<usize> = pieces.par_iter().map(|p| count_lines(p)).collect();
+    let lines: usize = counts.iter().sum();
+    let k = layout.columns;
+    // Zeroed memory comes from the system lazily: no pass to clear it.
+    let mut values = vec![0.0; k * lines];
+    let mut slots: Vec<Vec<&mut [f64]>> =
+        (0..pieces.len()).map(|_| Vec::with_capacity(k)).collect();
+    if lines > 0 {
+        for column in values.chunks_mut(lines) {
+            let mut rest = column;
+            for (slot, &c) in slots.iter_mut().zip(&counts) {
+                let (head, tail) = rest.split_at_mut(c);
+                slot.push(head);
+                rest = tail;
+            }
+        }
+    }
+    let mut starts = Vec::with_capacity(pieces.len());
+    let mut line = first_line;
+    for &c in &counts {
+        starts.push(line);
+        line += c;
+    }
+    let rows: Vec<Result<usize, Error>> = pieces
+        .par_iter()
+        .zip(slots.into_par_iter())
+        .zip(starts.par_iter())
+        .map(|((piece, mut cols), &start)| line::parse_piece(piece, layout, &mut cols, start))
+        .collect();
+    let mut per_piece = Vec::with_capacity(rows.len());
+    for r in rows {
+        per_piece.push(r?); // the first error in file order
+    }
+    let total: usize = per_piece.iter().sum();
+    if total < lines {
+        compact(&mut values, lines, &counts, &per_piece);
+    }
+    values.truncate(k * total);
+    Ok(Parsed {
+        rows: total,
+        values,
+        consumed: end,
+        lines,
+    })
+}
+
+/// Close the gaps that blank lines left: rows of piece `p` sit at
+/// `offset(counts, p)` in columns of stride `stride`; afterwards the columns
+/// are contiguous, of length `sum(rows)`.
+fn compact(values: &mut [f64], stride: usize, counts: &[usize], rows: &[usize]) {
+    let total: usize = rows.iter().sum();
+    let k = values.len() / stride.max(1);
+    let mut dst = 0;
+    for j in 0..k {
+        let mut src = j * stride;
+        for (&c, &r) in counts.iter().zip(rows) {
+            values.copy_within(src..src + r, dst);
+            dst += r;
+            src += c;
+        }
+        debug_assert_eq!(dst, (j + 1) * total);
+    }
+}
+
+/// Lines in `piece`: its line ends, plus one for a last line without one.
+fn count_lines(piece: &[u8]) -> usize {
+    let ends = memchr::memchr_iter(b'\n', piece).count();
+    ends + usize::from(piece.last().is_some_and(|&b| b != b'\n'))
+}
+
+/// Piece boundaries: about `4 * threads` pieces of at least [`MIN_PIECE`]
+/// bytes, each ending just after a line end (the last at the end of `data`).
+fn piece_bounds(data: &[u8], threads: usize) -> Vec<usize> {
+    let n = (data.len() / MIN_PIECE).clamp(1, 4 * threads.max(1));
+    let mut bounds = vec![0];
+    for i in 1..n {
+        let nominal = (data.len() * i / n).max(*bounds.last().unwrap_or(&0));
+        match memchr::memchr(b'\n', &data[nominal..]) {
+            Some(at) if nominal + at + 1 < data.len() => bounds.push(nominal + at + 1),
+            _ => break,
+        }
+    }
+    bounds.push(data.len());
+    bounds.dedup();
+    bounds
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,201 @@
+//! Exact parses of small tables, every refusal, and block-wise parsing
+//! equal to the whole.
+
+use super::{parse, Delimiter, Layout, Parsed};
+use crate::Error;
+use std::fmt::Write;
+
+fn csv(columns: usize) -> Layout {
+    Layout {
+        delimiter: Delimiter::Byte(b','),
+        columns,
+        trailing: false,
+    }
+}
+
+fn blanks(columns: usize) -> Layout {
+    Layout {
+        delimiter: Delimiter::Blanks,
+        columns,
+        trailing: false,
+    }
+}
+
+#[test]
+fn numbers_in_every_spelling() {
+    let out = parse(b"1,+2.5,-3e2,.5,7.,1E-3\n", &csv(6), 1, true).unwrap();
+    assert_eq!(out.rows, 1);
+    let row: Vec<f64> = (0..6).map(|j| out.column(j)[0]).collect();
+    assert_eq!(row, [1.0, 2.5, -300.0, 0.5, 7.0, 1e-3]);
+}
+
+#[test]
+fn correctly_rounded_like_strtod() {
+    // Halfway and long-mantissa cases that a naive parser gets wrong.
+    let text =
+        "0.1,2.2250738585072011e-308,9007199254740993,1.7976931348623157e308,0.30000000000000004\n";
+    let out = parse(text.as_bytes(), &csv(5), 1, true).unwrap();
+    let want: Vec<f64> = text.trim().split(',').map(|f| f.parse().unwrap()).collect();
+    let got: Vec<f64> = (0..5).map(|j| out.column(j)[0]).collect();
+    assert_eq!(got, want);
+}
+
+#[test]
+fn nulls_are_nan_and_blank_lines_skipped() {
+    let text = b"1,nan\n\n2,\r\n3,NA\n  \n4,N/A\n5,null\n6,None\n7,-nan\n8,NAN\n9, 4.5 \n";
+    let out = parse(text, &csv(2), 1, true).unwrap();
+    assert_eq!(out.rows, 9);
+    assert_eq!(out.lines, 11);
+    assert_eq!(
+        out.column(0),
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+    );
+    assert!(out.column(1)[..8].iter().all(|v| v.is_nan()));
+    assert_eq!(out.column(1)[8], 4.5);
+}
+
+#[test]
+fn whitespace_tables_and_trailing_delimiters() {
+    let out = parse(b"  1\t 2   3 \n4 5 6\r\n7 8 9", &blanks(3), 1, true).unwrap();
+    assert_eq!(out.rows, 3);
+    assert_eq!(out.column(2), &[3.0, 6.0, 9.0]);
+    let layout = Layout {
+        trailing: true,
+        ..csv(2)
+    };
+    let out = parse(b"1,2,\n3,4,\n", &layout, 1, true).unwrap();
+    assert_eq!(out.column(1), &[2.0, 4.0]);
+}
+
+#[test]
+fn text_is_refused_with_its_line_and_column() {
+    let err = parse(b"1,2\n3,4\n5,oops\n", &csv(2), 10, true).unwrap_err();
+    assert_eq!(
+        err,
+        Error::NotANumber {
+            line: 12,
+            column: 1,
+            field: "oops".into()
+        }
+    );
+    let err = parse(b"1,2\n3,2.5x\n", &csv(2), 1, true).unwrap_err();
+    assert!(matches!(
+        err,
+        Error::NotANumber {
+            line: 2,
+            column: 1,
+            ..
+        }
+    ));
+}
+
+#[test]
+fn wrong_field_counts_are_refused() {
+    let err = parse(b"1,2,3\n4,5\n", &csv(3), 1, true).unwrap_err();
+    assert_eq!(
+        err,
+        Error::FieldCount {
+            line: 2,
+            expected: 3,
+            found: 2,
+            text: "4,5".into()
+        }
+    );
+    let err = parse(b"1 2\n3 4 5\n", &blanks(2), 1, true).unwrap_err();
+    assert!(matches!(
+        err,
+        Error::FieldCount {
+            line: 2,
+            found: 3,
+            ..
+        }
+    ));
+    assert!(parse(b"1,2\n", &csv(0), 1, true).is_err());
+}
+
+fn table(rows: usize, blank_every: usize) -> (String, Vec<Vec<f64>>) {
+    let mut text = String::new();
+    let mut cols = vec![Vec::new(); 3];
+    let mut x = 0.123_456_789_f64;
+    for i in 0..rows {
+        if blank_every > 0 && i % blank_every == 0 {
+            text.push('\n');
+        }
+        x = (x * 3.9 * (1.0 - x)).abs(); // a chaotic sequence: every digit used
+        let row = [i as f64 / 100.0, x - 0.5, 9.81 + x * 1e-3];
+        writeln!(text, "{:.9e},{},{:.6}", row[0], row[1], row[2]).unwrap();
+        for (c, v) in cols.iter_mut().zip(row) {
+            c.push(v);
+        }
+    }
+    (text, cols)
+}
+
+fn check(out: &Parsed, text: &str) {
+    let want: Vec<Vec<f64>> = (0..3)
+        .map(|j| {
+            text.lines()
+                .filter(|l| !l.is_empty())
+                .map(|l| l.split(',').nth(j).unwrap().parse().unwrap())
+                .collect()
+        })
+        .collect();
+    for (j, w) in want.iter().enumerate() {
+        assert_eq!(out.column(j), w.as_slice(), "column {j}");
+    }
+}
+
+#[test]
+fn many_pieces_equal_the_text_with_blank_lines_anywhere() {
+    // Over 4 MB, so several pieces are parsed in parallel.
+    let (text, cols) = table(150_000, 997);
+    assert!(text.len() > 4 << 20);
+    let out = parse(text.as_bytes(), &csv(3), 1, true).unwrap();
+    assert_eq!(out.rows, cols[0].len());
+    check(&out, &text);
+}
+
+#[test]
+fn blocks_parse_to_the_same_columns_as_the_whole() {
+    let (text, _) = table(5_000, 0);
+    let data = text.as_bytes();
+    let whole = parse(data, &csv(3), 1, true).unwrap();
+    let mut cols = vec![Vec::new(); 3];
+    let (mut pos, mut line) = (0, 1);
+    while pos < data.len() {
+        let block = &data[pos..(pos + 4099).min(data.len())];
+        let last = pos + block.len() == data.len();
+        let part = parse(block, &csv(3), line, last).unwrap();
+        for (j, c) in cols.iter_mut().enumerate() {
+            c.extend_from_slice(part.column(j));
+        }
+        pos += part.consumed;
+        line += part.lines;
+    }
+    for (j, c) in cols.iter().enumerate() {
+        assert_eq!(c.as_slice(), whole.column(j));
+    }
+    let err = parse(b"1,2\n3,4\n5,x", &csv(2), 1, false).unwrap();
+    assert_eq!((err.rows, err.consumed, err.lines), (2, 8, 2));
+}
+
+#[test]
+fn an_error_past_the_first_piece_names_its_own_line() {
+    let (mut text, cols) = table(150_000, 0);
+    text.push_str("1,2,zz\n");
+    let err = parse(text.as_bytes(), &csv(3), 2, true).unwrap_err();
+    assert_eq!(
+        err,
+        Error::NotANumber {
+            line: cols[0].len() + 2,
+            column: 2,
+            field: "zz".into()
+        }
+    );
+}
+
+#[test]
+fn empty_input_has_no_rows() {
+    let out = parse(b"", &csv(2), 1, true).unwrap();
+    assert_eq!((out.rows, out.lines, out.values.len()), (0, 0, 0));
+}
