@@ -239,3 +239,33 @@ def test_blank_lines_in_the_data_are_skipped(tmp_path: Path) -> None:
     f.write_text("t,gx\n0,1\n\n0.01,2\r\n   \n0.02,3\n")
     rec = imunoise.read(f, gyro_units="rad/s")
     assert rec["gx"].tolist() == [1.0, 2.0, 3.0]
+
+
+@pytest.mark.parametrize("quoted", [False, True])
+def test_blocks_join_to_the_whole_table(tmp_path: Path, quoted: bool) -> None:
+    from imunoise.io.text import iter_columns, read_table
+
+    f = _write(tmp_path / "log.csv", "t,gx,gy,gz,ax,ay,az", np.arange(N) / 200.0)
+    if quoted:  # quoted data go through pyarrow's streaming reader
+        f.write_text(f.read_text().replace("\n1", '\n"1"', 3))
+    table = read_table(f)
+    names, blocks = iter_columns(f, block=1000)
+    parts = list(blocks)
+    assert names == table.names
+    if not quoted:
+        assert len(parts) > 10
+    joined = np.hstack(parts)
+    for j, col in enumerate(table.arrays):
+        assert np.array_equal(joined[j], np.asarray(col))
+
+
+def test_a_block_error_names_the_file_line(tmp_path: Path) -> None:
+    from imunoise.io.text import iter_columns
+
+    f = tmp_path / "late.csv"
+    lines = ["t,gx"] + [f"{i / 100:.2f},0.5" for i in range(2000)]
+    lines[1500] = "14.99,zz"
+    f.write_text("\n".join(lines) + "\n")
+    _, blocks = iter_columns(f, block=512)
+    with pytest.raises(ReadError, match=r"line 1501, column 'gx': 'zz' is not a number"):
+        list(blocks)

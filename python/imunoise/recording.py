@@ -216,8 +216,8 @@ def _first(mask: Any) -> int | None:
 
 def _nonfinite_rows(values: F64, n: int) -> npt.NDArray[np.bool_]:
     """Rows holding a NaN or an infinity: one pass over row sums, exact where they say so."""
-    if not values.size:
-        return np.zeros(n, dtype=bool)
+    if not values.size or np.isfinite(values.sum(axis=0)).all():
+        return np.zeros(n, dtype=bool)  # every column sums to a finite number: no NaN nor inf
     sums = values.sum(axis=1)  # NaN or +-inf wherever a row holds one (or overflows)
     suspect: npt.NDArray[np.bool_] = ~np.isfinite(sums)
     if suspect.any():
@@ -244,19 +244,12 @@ def analyse_timing(
     T = 1.0 / rate
     if dt is None:
         dt = np.diff(time)
-    gap = dt > GAP_FACTOR * T
-    rep = dt == 0
-    back = dt < 0
-    regular = ~(gap | rep | back)
-    dev = dt[regular] - T
     bad_rows = _nonfinite_rows(values, n)
     first_bad = _first(bad_rows)
     bad_channel = None
     if first_bad is not None:
         bad_channel = names[int(np.argmax(~np.isfinite(values[first_bad])))]
     duration = float(time[-1] - time[0]) if n else 0.0
-    gap_steps = dt[gap]
-    first_repeat = _first(rep)
     return Timing(
         n=n,
         rate=float(rate),
@@ -264,21 +257,50 @@ def analyse_timing(
         timestamps=timestamps,
         duration=duration,
         mean_rate=(n - 1) / duration if n > 1 and duration > 0 else math.nan,
-        jitter=float(np.std(dev)) if dev.size else 0.0,
-        max_jitter=float(np.max(np.abs(dev))) if dev.size else 0.0,
-        gaps=int(gap_steps.size),
-        missing_time=float(np.sum(gap_steps - T)),
-        largest_gap=float(gap_steps.max()) if gap_steps.size else 0.0,
-        first_gap=_first(gap),
-        repeats=int(np.count_nonzero(rep)),
-        first_repeat=None if first_repeat is None else first_repeat + 1,
-        backward=int(np.count_nonzero(back)),
-        first_backward=_first(back),
+        **_steps(dt, T),
         nonfinite=int(np.count_nonzero(bad_rows)),
         first_nonfinite=first_bad,
         first_nonfinite_channel=bad_channel,
         actions=tuple(actions),
     )
+
+
+def _steps(dt: F64, T: float) -> dict[str, Any]:
+    """The Timing fields of the steps ``dt`` (s) at nominal period ``T`` (s)."""
+    lo, hi = (float(dt.min()), float(dt.max())) if dt.size else (T, T)
+    if lo > 0 and hi <= GAP_FACTOR * T:
+        # The usual log: two passes show no gap, repeat nor backward step, so
+        # every step is regular and the jitter is the spread of them all.
+        return {
+            "jitter": float(np.std(dt)) if dt.size else 0.0,
+            "max_jitter": max(hi - T, T - lo) if dt.size else 0.0,
+            "gaps": 0,
+            "missing_time": 0.0,
+            "largest_gap": 0.0,
+            "first_gap": None,
+            "repeats": 0,
+            "first_repeat": None,
+            "backward": 0,
+            "first_backward": None,
+        }
+    gap = dt > GAP_FACTOR * T
+    rep = dt == 0
+    back = dt < 0
+    dev = dt[~(gap | rep | back)] - T
+    gap_steps = dt[gap]
+    first_repeat = _first(rep)
+    return {
+        "jitter": float(np.std(dev)) if dev.size else 0.0,
+        "max_jitter": float(np.max(np.abs(dev))) if dev.size else 0.0,
+        "gaps": int(gap_steps.size),
+        "missing_time": float(np.sum(gap_steps - T)),
+        "largest_gap": float(gap_steps.max()) if gap_steps.size else 0.0,
+        "first_gap": _first(gap),
+        "repeats": int(np.count_nonzero(rep)),
+        "first_repeat": None if first_repeat is None else first_repeat + 1,
+        "backward": int(np.count_nonzero(back)),
+        "first_backward": _first(back),
+    }
 
 
 def _readonly(a: F64) -> F64:

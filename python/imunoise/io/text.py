@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     from collections.abc import Iterator
     from pathlib import Path
 
-__all__ = ["read_table"]
+__all__ = ["iter_columns", "read_table"]
 
 _SAMPLE = 65536
 _NULLS = ["", "nan", "NaN", "NAN", "NA", "N/A", "null", "NULL", "None", "-nan"]
@@ -296,22 +296,91 @@ def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndar
     return values
 
 
+def iter_columns(
+    path: Path, block: int = 1 << 26
+) -> tuple[list[str], Iterator[np.ndarray[Any, Any]]]:
+    r"""(column names, blocks): the text log ``path`` parsed ``block`` bytes at a time.
+
+    Each block is a ``(columns, rows)`` float64 array of the kept columns
+    (those :func:`read_table` keeps), in file order; memory is one block
+    (64 MiB of text by default), whatever the file's size. A file with
+    quoted data goes through pyarrow's streaming CSV reader instead. Errors
+    are those of :func:`read_table`, with the file's line numbers.
+
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
+    >>> _ = p.write_text("t,gx\n" + "".join(f"{i / 100},{i}\n" for i in range(1000)))
+    >>> names, blocks = iter_columns(p, block=4096)
+    >>> parts = list(blocks)
+    >>> names, len(parts) > 1, sum(b.shape[1] for b in parts)
+    (['t', 'gx'], True, 1000)
+    """
+    layout = _sniff(path)
+    col_names = _col_names(layout)
+    keep = [j for j, c in enumerate(col_names) if not c.startswith("__")]
+    names = [col_names[j] for j in keep]
+    if layout["quotes"]:
+        return names, _arrow_blocks(path, layout, col_names, keep, block)
+    return names, _native_blocks(path, layout, col_names, keep, block)
+
+
+def _native_blocks(
+    path: Path, layout: dict[str, Any], col_names: list[str], keep: list[int], block: int
+) -> Iterator[np.ndarray[Any, Any]]:
+    data = np.memmap(path, dtype=np.uint8, mode="r")
+    delim = None if layout["delim"] == " " else ord(layout["delim"])
+    pos, line, size = layout["offset"], layout["skip"] + 1, block
+    while pos < data.shape[0]:
+        whole = pos + size >= data.shape[0]
+        try:
+            values, used, lines = _core.parse_text(
+                data[pos : pos + size], len(col_names), delim, first_line=line, whole=whole
+            )
+        except TextParseError as e:
+            raise _parse_error(path, layout, col_names, e) from None
+        if used == 0:  # a line longer than the block: take more at once
+            size *= 2
+            continue
+        pos, line = pos + used, line + lines
+        if values.shape[1]:
+            yield values[keep]
+
+
+def _arrow_blocks(
+    path: Path, layout: dict[str, Any], col_names: list[str], keep: list[int], block: int
+) -> Iterator[np.ndarray[Any, Any]]:
+    source: Any = io.BufferedReader(_Squeezed(path)) if layout["squeeze"] else path
+    try:
+        for batch in pacsv.open_csv(source, **_arrow_options(layout, col_names, block)):
+            yield np.vstack([_chunk(batch.column(j)) for j in keep])
+    except pa.ArrowInvalid as e:
+        raise _arrow_error(path, layout, col_names, str(e)) from None
+    finally:
+        if layout["squeeze"]:
+            source.close()
+
+
+def _arrow_options(layout: dict[str, Any], col_names: list[str], block: int) -> dict[str, Any]:
+    return {
+        "read_options": pacsv.ReadOptions(
+            skip_rows=layout["skip"], column_names=col_names, block_size=block
+        ),
+        "parse_options": pacsv.ParseOptions(
+            delimiter=layout["delim"], quote_char='"', double_quote=True
+        ),
+        "convert_options": pacsv.ConvertOptions(
+            column_types=dict.fromkeys(col_names, pa.float64()), null_values=_NULLS
+        ),
+    }
+
+
 def _arrow(path: Path, layout: dict[str, Any], col_names: list[str]) -> list[Chunked]:
     """Every column as pyarrow's blocks: the general reader, for quoted fields."""
-    read_opts = pacsv.ReadOptions(
-        skip_rows=layout["skip"], column_names=col_names, block_size=1 << 24
-    )
-    parse_opts = pacsv.ParseOptions(delimiter=layout["delim"], quote_char='"', double_quote=True)
-    convert = pacsv.ConvertOptions(
-        column_types=dict.fromkeys(col_names, pa.float64()), null_values=_NULLS
-    )
     source: Any = _Squeezed(path) if layout["squeeze"] else path
     try:
         table = pacsv.read_csv(
             io.BufferedReader(source) if layout["squeeze"] else source,
-            read_options=read_opts,
-            parse_options=parse_opts,
-            convert_options=convert,
+            **_arrow_options(layout, col_names, 1 << 24),
         )
     except pa.ArrowInvalid as e:
         raise _arrow_error(path, layout, col_names, str(e)) from None
