@@ -1,6 +1,7 @@
 //! One piece of a text table: its lines, field by field, into the rows of
 //! every column.
 
+use super::number::parse_number;
 use super::{Delimiter, Layout};
 use crate::Error;
 
@@ -24,6 +25,16 @@ pub(super) fn parse_piece(
     let blanks = layout.delimiter == Delimiter::Blanks;
     while pos < piece.len() {
         let start = pos;
+        if let Delimiter::Byte(d) = layout.delimiter {
+            if let Some(next) = plain_line(piece, pos, d, layout.trailing, cols, row) {
+                pos = next;
+                row += 1;
+                line += 1;
+                continue;
+            }
+        }
+        // Anything else: blank lines, empty and null fields, blanks as
+        // delimiters, and the lines to refuse.
         let text = skip_blanks(piece, pos);
         if at_line_end(piece, text) {
             pos = next_line(piece, text); // a blank line
@@ -53,6 +64,41 @@ pub(super) fn parse_piece(
         line += 1;
     }
     Ok(row)
+}
+
+/// The common line, numbers separated by `d`, parsed straight through;
+/// the start of the next line, or None to take the general path (which
+/// rewrites the row).
+#[inline]
+fn plain_line(
+    s: &[u8],
+    mut pos: usize,
+    d: u8,
+    trailing: bool,
+    cols: &mut [&mut [f64]],
+    row: usize,
+) -> Option<usize> {
+    let last = cols.len() - 1;
+    for (j, col) in cols.iter_mut().enumerate() {
+        let (value, end) = parse_number(s, pos)?;
+        col[row] = value;
+        pos = end;
+        if j < last {
+            if s.get(pos) != Some(&d) {
+                return None;
+            }
+            pos += 1;
+        }
+    }
+    if trailing && s.get(pos) == Some(&d) {
+        pos += 1;
+    }
+    match s.get(pos) {
+        None => Some(pos),
+        Some(b'\n') => Some(pos + 1),
+        Some(b'\r') if s.get(pos + 1) == Some(&b'\n') => Some(pos + 2),
+        _ => None,
+    }
 }
 
 fn is_blank(b: u8) -> bool {
@@ -121,9 +167,9 @@ fn ends_field(b: Option<&u8>, delimiter: Delimiter) -> bool {
 /// The value of the field at `pos` and the bytes it takes; or the field's
 /// text when it is not a number.
 fn field(s: &[u8], pos: usize, delimiter: Delimiter) -> Result<(f64, usize), String> {
-    if let Some((value, used)) = super::number::parse_number(&s[pos..]) {
-        if ends_field(s.get(pos + used), delimiter) {
-            return Ok((value, used));
+    if let Some((value, end)) = parse_number(s, pos) {
+        if ends_field(s.get(end), delimiter) {
+            return Ok((value, end - pos));
         }
     }
     // The slow path: the whole field, blanks around it allowed.

@@ -16,17 +16,21 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// The number at the start of `s` and the bytes it takes, or None if `s`
-/// does not start with one.
+/// The number starting at `s[at]` and where it ends, or None if none
+/// starts there.
 #[inline]
-pub(super) fn parse_number(s: &[u8]) -> Option<(f64, usize)> {
-    fast_path(s).or_else(|| fast_float2::parse_partial::<f64, _>(s).ok())
+pub(super) fn parse_number(s: &[u8], at: usize) -> Option<(f64, usize)> {
+    fast_path(s, at).or_else(|| {
+        fast_float2::parse_partial::<f64, _>(&s[at..])
+            .ok()
+            .map(|(v, used)| (v, at + used))
+    })
 }
 
-/// Eight ASCII digits as one number, if all eight bytes are digits.
+/// Eight ASCII digits at `s[i..i + 8]` as one number, if all eight are digits.
 #[inline]
-fn eight_digits(s: &[u8]) -> Option<u64> {
-    let bytes: [u8; 8] = s.get(..8)?.try_into().ok()?;
+fn eight_digits(s: &[u8], i: usize) -> Option<u64> {
+    let bytes: [u8; 8] = s.get(i..i + 8)?.try_into().ok()?;
     let word = u64::from_le_bytes(bytes);
     let v = word.wrapping_sub(0x3030_3030_3030_3030);
     // Every byte is a digit when neither b - '0' (below '0') nor b + 0x46
@@ -39,14 +43,9 @@ fn eight_digits(s: &[u8]) -> Option<u64> {
     Some((v.wrapping_mul(10_000) + (v >> 32)) & 0xFFFF_FFFF)
 }
 
-/// Digits from `s[i..]` into `mant`; the position after them and how many.
+/// Digits one at a time from `s[i..]` into `mant`; the position after them.
 #[inline]
-fn digits(s: &[u8], mut i: usize, mant: &mut u64) -> (usize, usize) {
-    let start = i;
-    while let Some(v) = eight_digits(&s[i..]) {
-        *mant = mant.wrapping_mul(100_000_000).wrapping_add(v);
-        i += 8;
-    }
+fn digit_run(s: &[u8], mut i: usize, mant: &mut u64) -> usize {
     while let Some(&b) = s.get(i) {
         let d = b.wrapping_sub(b'0');
         if d > 9 {
@@ -55,22 +54,30 @@ fn digits(s: &[u8], mut i: usize, mant: &mut u64) -> (usize, usize) {
         *mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
         i += 1;
     }
-    (i, i - start)
+    i
 }
 
 #[inline]
-fn fast_path(s: &[u8]) -> Option<(f64, usize)> {
-    let (neg, mut i) = match s.first() {
-        Some(b'-') => (true, 1),
-        Some(b'+') => (false, 1),
-        _ => (false, 0),
+fn fast_path(s: &[u8], at: usize) -> Option<(f64, usize)> {
+    let (neg, start) = match s.get(at) {
+        Some(b'-') => (true, at + 1),
+        Some(b'+') => (false, at + 1),
+        _ => (false, at),
     };
     let mut mant = 0u64;
-    let (after, int_digits) = digits(s, i, &mut mant);
-    i = after;
+    // Integer parts are short in logs: one digit at a time; fractions eight at a time.
+    let mut i = digit_run(s, start, &mut mant);
+    let int_digits = i - start;
     let mut frac_digits = 0;
     if s.get(i) == Some(&b'.') {
-        (i, frac_digits) = digits(s, i + 1, &mut mant);
+        let f = i + 1;
+        i = f;
+        while let Some(v) = eight_digits(s, i) {
+            mant = mant.wrapping_mul(100_000_000).wrapping_add(v);
+            i += 8;
+        }
+        i = digit_run(s, i, &mut mant);
+        frac_digits = i - f;
     }
     let total = int_digits + frac_digits;
     if total == 0 || total > 19 {
@@ -83,17 +90,17 @@ fn fast_path(s: &[u8]) -> Option<(f64, usize)> {
             Some(b'+') => (false, i + 2),
             _ => (false, i + 1),
         };
-        let start = j;
+        let first = j;
         let mut e = 0i64;
         while let Some(&b) = s.get(j) {
             let d = b.wrapping_sub(b'0');
-            if d > 9 || j - start > 4 {
+            if d > 9 || j - first > 4 {
                 break;
             }
             e = e * 10 + i64::from(d);
             j += 1;
         }
-        if j == start || s.get(j).is_some_and(u8::is_ascii_digit) {
+        if j == first || s.get(j).is_some_and(u8::is_ascii_digit) {
             return None; // `1e` or a huge exponent: the general parser decides
         }
         exp += if eneg { -e } else { e };
@@ -117,7 +124,7 @@ mod tests {
 
     fn same(text: &str) {
         let want: f64 = text.parse().unwrap();
-        let (got, used) = parse_number(text.as_bytes()).unwrap();
+        let (got, used) = parse_number(text.as_bytes(), 0).unwrap();
         assert_eq!(used, text.len(), "{text}");
         assert_eq!(got.to_bits(), want.to_bits(), "{text}");
     }
@@ -169,11 +176,12 @@ mod tests {
 
     #[test]
     fn stops_where_the_number_ends() {
-        assert_eq!(parse_number(b"1.25,3"), Some((1.25, 4)));
-        assert_eq!(parse_number(b"-2e-3\n"), Some((-2e-3, 5)));
-        assert_eq!(parse_number(b"2e,"), Some((2.0, 1)));
-        assert!(parse_number(b"x1").is_none());
-        assert!(parse_number(b",").is_none());
-        assert!(parse_number(b"nan").is_some_and(|(v, n)| v.is_nan() && n == 3));
+        assert_eq!(parse_number(b"1.25,3", 0), Some((1.25, 4)));
+        assert_eq!(parse_number(b"1.25,3", 5), Some((3.0, 6)));
+        assert_eq!(parse_number(b"-2e-3\n", 0), Some((-2e-3, 5)));
+        assert_eq!(parse_number(b"2e,", 0), Some((2.0, 1)));
+        assert!(parse_number(b"x1", 0).is_none());
+        assert!(parse_number(b",", 0).is_none());
+        assert!(parse_number(b"nan", 0).is_some_and(|(v, n)| v.is_nan() && n == 3));
     }
 }
