@@ -269,3 +269,15 @@ def test_a_block_error_names_the_file_line(tmp_path: Path) -> None:
     _, blocks = iter_columns(f, block=512)
     with pytest.raises(ReadError, match=r"line 1501, column 'gx': 'zz' is not a number"):
         list(blocks)
+
+
+def test_filtered_columns_beside_the_raw_ones_are_left_out(tmp_path: Path) -> None:
+    # The layout `imunoise denoise` writes: each raw channel, then its filtered copies.
+    f = tmp_path / "denoised.csv"
+    f.write_text("t,gx,gx_kf,gx_pf\n0,1,2,3\n0.01,4,5,6\n0.02,7,8,9\n")
+    rec = imunoise.read(f, gyro_units="rad/s")
+    assert rec.names == ("gx",)
+    assert rec["gx"].tolist() == [1.0, 4.0, 7.0]
+    assert any("gx_kf, gx_pf" in n for n in rec.notes)
+    picked = imunoise.read(f, gyro_units="rad/s", columns={"time": "t", "gx": "gx_pf"})
+    assert picked["gx"].tolist() == [3.0, 6.0, 9.0]

@@ -319,9 +319,34 @@ def _pick_named(
                 f"{', '.join(dropped[:12])}{' ...' if len(dropped) > 12 else ''} "
                 "(ask for them with columns=)"
             )
+        described, twins = _one_per_name(table, described)
+        if twins:
+            notes.append(
+                f"left out column(s) also read as a channel already taken: {', '.join(twins)} "
+                "(ask for them with columns=)"
+            )
         order: dict[str, int] = {"gyro": 0, "accel": 1, "other": 2}
         described.sort(key=lambda d: (order[d[2]], d[1]))  # gx, gy, gz, then ax, ay, az
     return [_Pick(i, n, k, u) for i, n, k, u in described], notes
+
+
+def _one_per_name(
+    table: Table, described: list[tuple[int, str, Kind, str | None]]
+) -> tuple[list[tuple[int, str, Kind, str | None]], list[str]]:
+    """One column per channel name, and the columns left out.
+
+    A log written by ``imunoise denoise`` holds ``gx`` beside ``gx_kf`` and
+    ``gx_pf``, all recognised as gx: the column named exactly like the
+    channel (else the first) is the channel.
+    """
+    keep: dict[str, tuple[int, str, Kind, str | None]] = {}
+    for d in described:
+        name = d[1]
+        if name not in keep or table.names[d[0]].strip().lower() == name:
+            keep[name] = d
+    kept = {d[0] for d in keep.values()}
+    twins = [table.names[d[0]] for d in described if d[0] not in kept]
+    return [d for d in described if d[0] in kept], twins
 
 
 def _pick(table: Table, columns: Any) -> tuple[int | None, list[_Pick], list[str]]:
