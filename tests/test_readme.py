@@ -29,6 +29,14 @@ def test_ci_runs_the_readme_test_command() -> None:
     assert _commands()[1] in ci.splitlines()
 
 
+def test_ci_runs_the_readme_run_command() -> None:
+    # CI runs the run command's program (after the install it shares with the test
+    # command) in a scratch folder, so the demo is checked on a fresh clone too.
+    run = _commands()[0].split("&&", 1)[1].strip()
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert any(line.strip().startswith(run) for line in ci.splitlines()), run
+
+
 def test_python_tour_runs() -> None:
     (code,) = re.findall(r"```python\n(.*?)```", README, flags=re.DOTALL)
     exec(compile(code, "README.md", "exec"), {})  # noqa: S102
@@ -70,6 +78,8 @@ def test_python_tour_runs() -> None:
         "imunoise.paper",
         "imunoise.report.compare_plots",
         "imunoise.cli.denoise_cmd",
+        "imunoise.dynamic",
+        "imunoise.report.paper_report",
     ],
 )
 def test_docstring_examples(name: str) -> None:

@@ -12,8 +12,16 @@ Experiment 1 (artificial): x(n) = 0.174 x(n-1) + w(n) observed in noise
 independent seeds (RMSE mean and 95 % interval, and the paired difference
 PF - KF), and the particle-count sweep.
 
-``--out DIR`` (default ./imunoise-paper) receives paper.json, report.md and
-the plots. Experiment 3 (dynamic fidelity) is not built yet.
+Experiment 3 (dynamic fidelity, beyond the study): sines of 0.1-10 Hz,
+steps and a ramp of angular rate under experiment 2's noise; each filter's
+measured gain and phase per frequency, step gain, rise and settling, ramp
+lag and RMSE against the true rate, for the study's noise-state filters
+and a Kalman filter whose state includes the rate (imunoise.dynamic).
+
+``--out DIR`` (default ./imunoise-paper) receives paper.json, report.html
+(self-contained, figures embedded as base64), report.md (figures as PNG
+files beside it) and the plots; the report's conclusions are computed from
+the numbers of paper.json.
 """
 
 from __future__ import annotations
@@ -25,13 +33,13 @@ from typing import Any
 
 import numpy as np
 
-from imunoise import paper
+from imunoise import dynamic, paper
 from imunoise.cli.compare_cmd import check_options, format_table, write_outputs
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.compare import ChannelComparison
-from imunoise.errors import ImunoiseError, InputError, InvalidParameterError
+from imunoise.errors import ImunoiseError, InputError, InvalidParameterError, TooShortError
 from imunoise.file_analysis import log_data
-from imunoise.report import compare_plots
+from imunoise.report import compare_plots, paper_report
 from imunoise.report.files import write_json, write_text
 
 __all__ = ["add_parser", "run"]
@@ -124,52 +132,79 @@ def _table_one(c: ChannelComparison) -> str:
     return "\n".join(lines)
 
 
-def _conclusions(a: paper.Artificial, statics: list[ChannelComparison]) -> list[str]:
-    """Sentences computed from the numbers of this run."""
-    lo, hi = a.difference_ci
-    out = [
-        f"Experiment 1: over {a.runs} runs the Kalman filter's RMSE is {a.kf_rmse:.4g} "
-        f"[{a.kf_rmse_ci[0]:.4g}, {a.kf_rmse_ci[1]:.4g}] and the particle filter's "
-        f"({a.particles} particles) {a.pf_rmse:.4g} [{a.pf_rmse_ci[0]:.4g}, "
-        f"{a.pf_rmse_ci[1]:.4g}], against a measurement noise std of {a.measurement_std:g}. "
-        f"PF - KF = {a.difference:.3g} [{lo:.3g}, {hi:.3g}]: "
-        + (
-            (
-                "the PF is worse than the KF beyond the Monte Carlo spread."
-                if a.difference > 0
-                else "the PF is better than the KF beyond the Monte Carlo spread."
-            )
-            if a.differ
-            else "they do not differ beyond the Monte Carlo spread."
+def _dynamic(
+    args: argparse.Namespace, filters: tuple[str, ...], statics: list[ChannelComparison]
+) -> dynamic.Dynamic | str:
+    """Experiment 3 under experiment 2's noise; a reason string where it cannot run."""
+    rows = ("raw", *filters, "kf_rate")
+    noise = None if args.data is None else statics[0].rows["raw"].y
+    rate = 100.0 if args.data is None else statics[0].rate
+    try:
+        return dynamic.dynamic(noise, rate, rows=rows, particles=args.particles, seed=args.seed)
+    except (TooShortError, InvalidParameterError) as e:
+        return f"Experiment 3 not run on {statics[0].name}: {e}"
+
+
+def _figures(out: Path, a: paper.Artificial, dyn: dynamic.Dynamic | str) -> dict[str, list[str]]:
+    """Write experiment 1's and 3's PNGs into ``out``; their file names by section."""
+    first = a.first
+    n = np.arange(first["truth"].size, dtype=np.float64)
+    names = {"artificial": ["artificial_estimates.png", "artificial_errors.png"], "dynamic": []}
+    compare_plots.traces(
+        n,
+        {"truth": first["truth"], "measured": first["z"], "KF": first["kf"], "PF": first["pf"]},
+        out / names["artificial"][0],
+        unit="",
+        ylabel="x(n)",
+        title="Experiment 1, run 0: estimates",
+    )
+    compare_plots.traces(
+        n,
+        {"KF error": first["kf"] - first["truth"], "PF error": first["pf"] - first["truth"]},
+        out / names["artificial"][1],
+        unit="",
+        ylabel="estimate - truth",
+        title="Experiment 1, run 0: errors",
+    )
+    if a.sweep:
+        names["artificial"].append("artificial_sweep.png")
+        compare_plots.sweep(
+            np.array([s.particles for s in a.sweep], dtype=np.float64),
+            np.array([s.pf_rmse for s in a.sweep]),
+            np.array([s.pf_rmse_ci[0] for s in a.sweep]),
+            np.array([s.pf_rmse_ci[1] for s in a.sweep]),
+            out / "artificial_sweep.png",
+            reference=a.kf_rmse,
+            ylabel="RMSE against truth",
+            title=f"Experiment 1: {a.runs} Monte Carlo runs",
         )
-    ]
-    if len(a.sweep) >= 2:
-        s0, s1 = a.sweep[0], a.sweep[-1]
-        slope = np.log(s1.distance_to_kf / s0.distance_to_kf) / np.log(s1.particles / s0.particles)
-        out.append(
-            f"The PF's rms distance from the Kalman mean falls from {s0.distance_to_kf:.3g} "
-            f"({s0.particles} particles) to {s1.distance_to_kf:.3g} ({s1.particles}): "
-            f"log-log slope {slope:.3g} (N^-1/2 is -0.5)."
+    if isinstance(dyn, dynamic.Dynamic):
+        f = np.asarray(dyn.frequencies)
+        compare_plots.bode(
+            f,
+            {k: (np.asarray(r.gain), np.asarray(r.phase_deg)) for k, r in dyn.rows.items()},
+            {
+                k: (np.asarray(r.analytic_gain), np.asarray(r.analytic_phase_deg))
+                for k, r in dyn.rows.items()
+                if r.analytic_gain is not None and r.analytic_phase_deg is not None
+            },
+            out / "dynamic_bode.png",
+            title="Experiment 3: gain and phase (markers measured, lines analytic)",
         )
-    for c in statics:
-        raw = c.rows["raw"]
-        for k in ("kf", "pf"):
-            if k not in c.rows or raw.N.value is None:
-                continue
-            r = c.rows[k]
-            if r.N.value is None or r.N_norm.value is None:
-                continue
-            out.append(
-                f"Experiment 2, {c.name}, {k}: N falls from {raw.N.value:.4g} to "
-                f"{r.N.value:.4g} deg/sqrt(h) ({100 * (1 - r.N.value / raw.N.value):.3g} %); its "
-                f"DC gain is {r.dc_gain:.4g}, and divided by it N is {r.N_norm.value:.4g} "
-                f"({100 * (1 - r.N_norm.value / raw.N.value):.3g} % below raw)."
-            )
-    return out
+        tr = dyn.traces
+        compare_plots.traces(
+            tr["t"],
+            {k: v for k, v in tr.items() if k != "t"},
+            out / "dynamic_step.png",
+            unit="deg/s",
+            title="Experiment 3: one square-wave cycle under the static noise",
+        )
+        names["dynamic"] = ["dynamic_bode.png", "dynamic_step.png"]
+    return names
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run experiments 2 and 1, print Table I and the Monte Carlo figures, write the report."""
+    """Run experiments 2, 1 and 3; print Table I and the conclusions; write the report."""
     filters = check_options(args)
     sweep = _sweep(args.sweep)
     if args.runs < 100:
@@ -183,8 +218,7 @@ def run(args: argparse.Namespace) -> int:
         print(_table_one(c))
         print()
     a = paper.artificial(runs=args.runs, particles=args.particles, sweep=sweep, seed=args.seed)
-    conclusions = _conclusions(a, statics)
-    print("\n".join(conclusions))
+    dyn = _dynamic(args, filters, statics)
     source = str(args.data or "simulated gyro of Hu (2019) Table I (imunoise.study_gyro)")
     static_doc: dict[str, Any] = {
         "source": source,
@@ -194,76 +228,34 @@ def run(args: argparse.Namespace) -> int:
     doc: dict[str, Any] = {
         "artificial": a.to_dict(),
         "static": static_doc,
-        "dynamic": None,
+        "dynamic": dyn.to_dict() if isinstance(dyn, dynamic.Dynamic) else {"skipped": dyn},
         "versions": paper.versions(),
-        "seeds": {"static": args.seed, "artificial": args.seed, "particle_filter": args.seed},
-        "conclusions": conclusions,
+        "seeds": {
+            "static": args.seed,
+            "artificial": args.seed,
+            "particle_filter": args.seed,
+            "dynamic": args.seed,
+        },
+        "texts": paper_report.TEXTS,
     }
     if len(statics) == 1:  # the issue's flat form for the usual one-channel case
         one = static_doc["channels"][statics[0].name]
         static_doc.update({k: one[k] for k in ("table", "dc_gain", "normalised")})
+    sentences, derived = paper_report.conclusions(doc)
+    doc["conclusions"] = [s for _, s in sentences]
+    doc["derived"] = derived
+    print("\n".join(doc["conclusions"]))
     out: Path = args.out
     text = "\n\n".join(format_table(c) + "\n\n" + _table_one(c) for c in statics)
     written = write_outputs(out, statics, text, source=source)
-    first = a.first
-    n = np.arange(first["truth"].size, dtype=np.float64)
-    written.append(
-        compare_plots.traces(
-            n,
-            {"truth": first["truth"], "measured": first["z"], "KF": first["kf"], "PF": first["pf"]},
-            out / "artificial_estimates.png",
-            unit="",
-            ylabel="x(n)",
-            title="Experiment 1, run 0: estimates",
-        )
+    figures = _figures(out, a, dyn)
+    figures["static"] = [p.name for p in written if p.suffix == ".png"]
+    bl = paper_report.blocks(doc, figures)
+    write_text(out / "report.md", paper_report.markdown(bl))
+    write_text(out / "report.html", paper_report.html(bl, out))
+    write_json(out / "paper.json", doc)
+    print(
+        f"\nwrote {out / 'report.html'} (self-contained: figures embedded), "
+        f"{out / 'report.md'} (figures beside it) and {out / 'paper.json'}"
     )
-    written.append(
-        compare_plots.traces(
-            n,
-            {"KF error": first["kf"] - first["truth"], "PF error": first["pf"] - first["truth"]},
-            out / "artificial_errors.png",
-            unit="",
-            ylabel="estimate - truth",
-            title="Experiment 1, run 0: errors",
-        )
-    )
-    if a.sweep:
-        written.append(
-            compare_plots.sweep(
-                np.array([s.particles for s in a.sweep], dtype=np.float64),
-                np.array([s.pf_rmse for s in a.sweep]),
-                np.array([s.pf_rmse_ci[0] for s in a.sweep]),
-                np.array([s.pf_rmse_ci[1] for s in a.sweep]),
-                out / "artificial_sweep.png",
-                reference=a.kf_rmse,
-                ylabel="RMSE against truth",
-                title=f"Experiment 1: {a.runs} Monte Carlo runs",
-            )
-        )
-    md = [
-        "# imunoise paper: the study's experiments, reproduced",
-        "",
-        "## Conclusions (computed from this run)",
-        "",
-        *[f"- {s}" for s in conclusions],
-        "",
-        "## Experiment 2: Table I",
-        "",
-        "```",
-        text,
-        "```",
-        "",
-        *[f"![Allan]({c.name}_allan.png) ![traces]({c.name}_traces.png)" for c in statics],
-        "",
-        "## Experiment 1: artificial AR(1)",
-        "",
-        "![estimates](artificial_estimates.png) ![errors](artificial_errors.png)",
-        "![sweep](artificial_sweep.png)" if a.sweep else "",
-        "",
-        "Experiment 3 (dynamic fidelity) is not built yet.",
-        "",
-    ]
-    written.append(write_text(out / "report.md", "\n".join(md)))
-    written.append(write_json(out / "paper.json", doc))
-    print(f"\nwrote {out / 'report.md'}, {out / 'paper.json'} and {len(written) - 2} more files")
     return 0

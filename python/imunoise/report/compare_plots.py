@@ -30,7 +30,7 @@ import numpy.typing as npt
 from imunoise.allan import AllanResult
 from imunoise.report.model_plots import _save  # the shared atomic PNG writer
 
-__all__ = ["allan_curves", "sweep", "traces"]
+__all__ = ["allan_curves", "bode", "sweep", "traces"]
 
 Array = npt.NDArray[np.float64]
 
@@ -101,4 +101,36 @@ def sweep(
     ax.grid(visible=True, which="both", alpha=0.3)
     ax.legend()
     ax.set_title(title)
+    return _save(fig, path)
+
+
+def bode(
+    freqs: Array,
+    measured: Mapping[str, tuple[Array, Array]],
+    analytic: Mapping[str, tuple[Array, Array]],
+    path: str | os.PathLike[str],
+    *,
+    title: str = "",
+) -> Path:
+    """Gain and phase (deg) against frequency (Hz): measured as markers, analytic as lines.
+
+    ``measured`` and ``analytic`` map a row name to ``(gain, phase_deg)``,
+    each ``(len(freqs),)``.
+    """
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for i, (name, (g, ph)) in enumerate(measured.items()):
+        color = f"C{i}"
+        ax1.semilogx(freqs, g, "o", color=color, label=name)
+        ax2.semilogx(freqs, ph, "o", color=color)
+        if name in analytic:
+            ga, pa = analytic[name]
+            ax1.semilogx(freqs, ga, "-", color=color, lw=0.8)
+            ax2.semilogx(freqs, pa, "-", color=color, lw=0.8)
+    ax1.set_ylabel("gain (output / true rate)")
+    ax2.set_ylabel("phase [deg]")
+    ax2.set_xlabel("frequency [Hz]")
+    for ax in (ax1, ax2):
+        ax.grid(visible=True, which="both", alpha=0.3)
+    ax1.legend(fontsize="small", ncol=2)
+    ax1.set_title(title)
     return _save(fig, path)
