@@ -36,6 +36,7 @@ pub mod adaptive;
 pub mod dense;
 pub mod kalman;
 pub mod model;
+mod normal;
 pub mod particle;
 pub mod resample;
 pub mod rng;

@@ -30,6 +30,7 @@ use rayon::prelude::*;
 use super::dense;
 use super::kalman::LN_2PI;
 use super::model::{self, Model};
+use super::normal;
 use super::resample::{self, Resampler, Scratch};
 use super::rng::{self, Stream};
 use crate::Error;
@@ -463,9 +464,12 @@ pub(super) fn run_scalar_body<const F: bool>(
         loglik: 0.0,
         missing,
     };
-    let mut xs: Vec<f64> = (0..np)
-        .map(|_| model.x0[0] + prep.l0[0] * normal(rng))
-        .collect();
+    let mut words = Vec::new();
+    let mut xs = vec![0.0; np];
+    normal::fill::<F>(rng, &mut words, &mut xs);
+    for x in &mut xs {
+        *x = fma::<F>(prep.l0[0], *x, model.x0[0]);
+    }
     // Three spare slots for resample::systematic_values (both buffers, as
     // they are swapped).
     xs.extend([0.0; 3]);
@@ -488,10 +492,8 @@ pub(super) fn run_scalar_body<const F: bool>(
         out.innovation_var[t] = h * pp * h + prep.r_cov[0];
         out.innovations[t] = if is_missing { f64::NAN } else { zt - h * m };
 
-        // 1. The step's normal draws, in one tight loop.
-        for e in &mut noise {
-            *e = normal(rng);
-        }
+        // 1. The step's normal draws, in one batch that vectorises.
+        normal::fill::<F>(rng, &mut words, &mut noise);
         // 2-3. Propagate, weight and sum in one pass that vectorises. Every
         // log-density term is <= its constant, so `m0` (the previous largest
         // log-weight, shifted) bounds the new ones and scales the weights
