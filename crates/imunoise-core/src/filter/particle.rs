@@ -342,6 +342,12 @@ fn prepare(model: &Model, opts: &Options) -> Result<Prepared, Error> {
     })
 }
 
+/// [`prepare`] for the tests of [`super::simd`].
+#[cfg(test)]
+pub(super) fn prepare_for_test(model: &Model, opts: &Options) -> Prepared {
+    prepare(model, opts).unwrap()
+}
+
 fn vanished(t: usize) -> Error {
     Error::InvalidParameter(format!(
         "the particle weights became NaN at step {t} (the particles diverged: is the \
@@ -470,10 +476,10 @@ pub(super) fn run_scalar_body<const F: bool>(
     for x in &mut xs {
         *x = fma::<F>(prep.l0[0], *x, model.x0[0]);
     }
-    // Three spare slots for resample::systematic_values (both buffers, as
-    // they are swapped).
-    xs.extend([0.0; 3]);
-    let mut xs_new = vec![0.0; np + 3];
+    // Spare slots for resample::systematic_values (both buffers, as they
+    // are swapped).
+    xs.extend([0.0; resample::SPARE]);
+    let mut xs_new = vec![0.0; np + resample::SPARE];
     let mut lw = vec![-ln_np; np];
     let mut w = vec![0.0; np];
     let mut idx = vec![0usize; np];

@@ -126,15 +126,18 @@ fn systematic(w: &[f64], total: f64, u: f64, out: &mut [usize], starts: &mut Vec
     }
 }
 
+/// Spare slots at the end of [`systematic_values`]' output.
+pub const SPARE: usize = 4;
+
 /// Systematic resampling of scalar particles `xs` straight into `out`
-/// (`xs.len() + 3` long; the last 3 are scratch): particle `j` fills
-/// `out[a_{j-1} .. a_j]` (see [`systematic`]). Three passes, the first two
-/// without branches: the cumulative weights in four interleaved chains (one
-/// per quarter of the particles, then offset), the counts `a_j` in an
-/// element-wise loop that vectorises, and the copies. Each particle writes
-/// its value three times unconditionally and loops only beyond three
-/// offspring; later particles overwrite the surplus writes, and only the
-/// owner of a position writes it last.
+/// (`xs.len() + SPARE` long; the last [`SPARE`] are scratch): particle `j`
+/// fills `out[a_{j-1} .. a_j]` (see [`systematic`]). Three passes, the
+/// first two without branches: the cumulative weights in four interleaved
+/// chains (one per quarter of the particles, then offset), the counts `a_j`
+/// in an element-wise loop that vectorises, and the copies. Each particle
+/// writes its value four times unconditionally (one vector store) and loops
+/// only beyond four offspring; later particles overwrite the surplus
+/// writes, and only the owner of a position writes it last.
 #[inline(always)]
 pub fn systematic_values(
     w: &[f64],
@@ -145,7 +148,7 @@ pub fn systematic_values(
     scratch: &mut Scratch,
 ) {
     let m = xs.len();
-    debug_assert!(out.len() >= m + 3 && w.len() == m);
+    debug_assert!(out.len() >= m + SPARE && w.len() == m);
     let last = last_positive(w);
     let cum = &mut scratch.a;
     cum.resize(m, 0.0);
@@ -194,9 +197,9 @@ pub fn systematic_values(
     let mut prev = 0usize;
     for (&a, &xj) in counts[..=last].iter().zip(xs) {
         let a = (a as usize).max(prev);
-        out[prev..prev + 3].fill(xj);
-        if a > prev + 3 {
-            out[prev + 3..a].fill(xj);
+        out[prev..prev + SPARE].copy_from_slice(&[xj; SPARE]);
+        if a > prev + SPARE {
+            out[prev + SPARE..a].fill(xj);
         }
         prev = a;
     }
@@ -388,7 +391,7 @@ mod tests {
             let u: f64 = rng.random();
             let mut idx = vec![0; n];
             systematic(&w, total, u, &mut idx, &mut Vec::new());
-            let mut vals = vec![f64::NAN; n + 3];
+            let mut vals = vec![f64::NAN; n + SPARE];
             systematic_values(&w, total, u, &xs, &mut vals, &mut Scratch::default());
             let from_idx: Vec<f64> = idx.iter().map(|&i| xs[i]).collect();
             assert_eq!(&vals[..n], &from_idx[..]);

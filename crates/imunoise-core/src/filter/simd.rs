@@ -1,12 +1,16 @@
 //! Run-time choice of instruction set for the scalar particle filter.
 //!
-//! Its weighting pass (an `exp` per particle and four weighted sums) is
-//! compute-bound, so vector width and fused multiply-add decide its speed.
-//! The same body ([`super::particle::run_scalar_body`]) is compiled for the
-//! baseline (SSE2 on x86-64) and, on x86-64, for AVX2 with FMA; the
-//! processor is asked once which it has. The two may differ in the last
-//! bits (FMA rounds once where the baseline rounds twice); on one machine a
-//! seed always gives the same numbers.
+//! Its passes over the particles (the normal draws, an `exp` per particle,
+//! four weighted sums) are compute-bound, so vector width and fused
+//! multiply-add decide its speed. The same body
+//! ([`super::particle::run_scalar_body`]) is compiled for the baseline
+//! (SSE2 on x86-64) and, on x86-64, for AVX2 with FMA and for AVX-512 (F,
+//! DQ) with FMA; the processor is asked once which it has. The baseline may
+//! differ from the FMA builds in the last bits (FMA rounds once where the
+//! baseline rounds twice); the two FMA builds give the same numbers (the
+//! element-wise loops do the same operations in any register width and the
+//! sums go through the same four AVX2 lanes; a test checks it). On one
+//! machine a seed always gives the same numbers.
 //!
 //! Calling a `#[target_feature]` function is `unsafe` because it is
 //! undefined on a processor without the feature; the call is made only
@@ -26,18 +30,48 @@ fn has_avx2_fma() -> bool {
     *HAS.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
 }
 
+/// The FMA body compiled for the instruction set `$features` (the caller
+/// checks the processor has it).
+macro_rules! fma_build {
+    ($(#[$doc:meta])* $name:ident, $features:literal) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        fn $name(
+            model: &Model,
+            z: &[f64],
+            n: usize,
+            missing: Vec<bool>,
+            opts: &Options,
+            prep: &Prepared,
+            rng: &mut Stream,
+        ) -> Result<Output, Error> {
+            run_scalar_body::<true>(model, z, n, missing, opts, prep, rng)
+        }
+    };
+}
+
+fma_build!(
+    /// Four lanes.
+    run_scalar_avx2,
+    "avx2,fma"
+);
+fma_build!(
+    /// 512-bit registers: eight lanes for the normal draws, the
+    /// exponentials and the propagation.
+    run_scalar_avx512,
+    "avx512f,avx512dq,avx2,fma"
+);
+
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn run_scalar_avx2(
-    model: &Model,
-    z: &[f64],
-    n: usize,
-    missing: Vec<bool>,
-    opts: &Options,
-    prep: &Prepared,
-    rng: &mut Stream,
-) -> Result<Output, Error> {
-    run_scalar_body::<true>(model, z, n, missing, opts, prep, rng)
+fn has_avx512() -> bool {
+    use std::sync::OnceLock;
+    static HAS: OnceLock<bool> = OnceLock::new();
+    *HAS.get_or_init(|| {
+        has_avx2_fma()
+            && is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512dq")
+    })
 }
 
 /// The scalar particle filter on the best instruction set available.
@@ -50,6 +84,11 @@ pub(super) fn run_scalar(
     prep: &Prepared,
     rng: &mut Stream,
 ) -> Result<Output, Error> {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the processor reported AVX-512 F and DQ, AVX2 and FMA.
+        return unsafe { run_scalar_avx512(model, z, n, missing, opts, prep, rng) };
+    }
     #[cfg(target_arch = "x86_64")]
     if has_avx2_fma() {
         // SAFETY: the processor reported AVX2 and FMA just above.
@@ -132,4 +171,58 @@ pub(super) fn moments_fma(w: &[f64], xs: &[f64], lw: &[f64], c: f64) -> (f64, f6
     }
     #[cfg(not(target_arch = "x86_64"))]
     super::particle::moments::<true>(w, xs, lw, c)
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::filter::model::Model;
+    use crate::filter::particle::{Likelihood, Proposal};
+    use crate::filter::resample::Resampler;
+    use crate::filter::rng;
+
+    #[test]
+    fn avx512_and_avx2_builds_give_the_same_numbers() {
+        // CI's debug build does not vectorise the loops; `cargo test
+        // --release` checks the vectorised code the same way.
+        if !has_avx512() {
+            return; // nothing to compare on this processor
+        }
+        let m = Model::ar1(0.9, 0.25, 1.0).unwrap();
+        let z: Vec<f64> = (0..300)
+            .map(|i| (f64::from(i) * 0.37).sin() * 2.0)
+            .collect();
+        for resampler in [Resampler::Systematic, Resampler::Residual] {
+            let o = Options {
+                particles: 1001,
+                resampler,
+                ess_threshold: 0.7,
+                proposal: Proposal::Bootstrap,
+                likelihood: Likelihood::Gaussian,
+                skip_missing: false,
+            };
+            let prep = super::super::particle::prepare_for_test(&m, &o);
+            let miss = vec![false; z.len()];
+            // SAFETY: has_avx512() implies AVX2 and FMA too.
+            let (a, b) = unsafe {
+                (
+                    run_scalar_avx2(
+                        &m,
+                        &z,
+                        z.len(),
+                        miss.clone(),
+                        &o,
+                        &prep,
+                        &mut rng::stream(3, 0, 0),
+                    ),
+                    run_scalar_avx512(&m, &z, z.len(), miss, &o, &prep, &mut rng::stream(3, 0, 0)),
+                )
+            };
+            let (a, b) = (a.unwrap(), b.unwrap());
+            assert_eq!(a.x, b.x);
+            assert_eq!(a.cov, b.cov);
+            assert_eq!(a.ess, b.ess);
+            assert_eq!(a.loglik.to_bits(), b.loglik.to_bits());
+        }
+    }
 }
