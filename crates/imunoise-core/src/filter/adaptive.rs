@@ -203,7 +203,7 @@ pub fn filter(model: &Model, z: &[f64], opts: Options) -> Result<Output, Error> 
                         sum_vv[i] += vv[i];
                     }
                     pushed += 1;
-                    if pushed % window == 0 {
+                    if pushed.is_multiple_of(window) {
                         // Recompute the sum exactly from the ring.
                         sum_vv.fill(0.0);
                         for row in ring.chunks_exact(p) {

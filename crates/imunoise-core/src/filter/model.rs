@@ -157,7 +157,7 @@ pub fn missing_mask(z: &[f64], p: usize, skip_missing: bool) -> Result<Vec<bool>
 
 /// Checks that `z` holds whole rows of `p` measurements.
 pub fn check_measurements(z: &[f64], p: usize) -> Result<usize, Error> {
-    if z.len() % p != 0 {
+    if !z.len().is_multiple_of(p) {
         return Err(Error::Shape(format!(
             "{} measurement values do not make whole rows of {p}; give (n, {p})",
             z.len()

@@ -11,9 +11,10 @@
 //! r = sqrt(-2 ln u1),   theta = 2 pi u2,   (z1, z2) = (r cos theta, r sin theta)
 //! ```
 //!
-//! Both uniforms come from the existing 64-bit words of the run's
-//! Xoshiro256++ [`Stream`], drawn first into a buffer (the generator itself
-//! is a serial recurrence). Per pair:
+//! Both uniforms come from 64-bit words of the run's Xoshiro256++
+//! generators, drawn first into a buffer by [`Lanes`] (eight generators
+//! seeded from the run's stream and stepped together: one generator is a
+//! serial recurrence that would cost more than the transform). Per pair:
 //!
 //! * `u1 = 2 - 1.m` with `m` the word's top 52 bits: in `(0, 1]`, so the
 //!   logarithm is finite; the largest `|z|` is `sqrt(104 ln 2) = 8.49`, and
@@ -31,10 +32,8 @@
 //! the last place (see the tests); the draws' law is checked by moments, a
 //! Kolmogorov-Smirnov test and the tail frequencies.
 
-use rand::RngCore;
-
 use super::particle::fma;
-use super::rng::Stream;
+use super::rng::{Lanes, LANES};
 
 /// `ln x` for `x` in `(0, 1]` (normal, positive), in branch-free code.
 #[inline(always)]
@@ -129,20 +128,20 @@ pub(crate) fn box_muller<const F: bool>(a: u64, b: u64) -> (f64, f64) {
     (r * f64::from_bits(xb), r * f64::from_bits(yb))
 }
 
-/// Fills `out` with independent standard normals from `rng`, through the
-/// word buffer `words` (resized as needed): `ceil(len / 2)` pairs, the
-/// radii from the first half of the words and the angles from the second;
-/// the cosines fill the front of `out` and the sines the back (an odd last
-/// pair's sine is dropped). `F`: compiled for FMA.
+/// Fills `out` with independent standard normals from the generators
+/// `lanes`, through the word buffer `words` (resized as needed):
+/// `ceil(len / 2)` pairs, the radii from the first `pairs` words and the
+/// angles from the next `pairs` (the words are drawn in whole rounds of the
+/// lanes; the rest of the last round is dropped); the cosines fill the
+/// front of `out` and the sines the back (an odd last pair's sine is
+/// dropped). `F`: compiled for FMA.
 #[inline(always)]
-pub(crate) fn fill<const F: bool>(rng: &mut Stream, words: &mut Vec<u64>, out: &mut [f64]) {
+pub(crate) fn fill<const F: bool>(lanes: &mut Lanes, words: &mut Vec<u64>, out: &mut [f64]) {
     let n = out.len();
     let pairs = n.div_ceil(2);
-    words.resize(2 * pairs, 0);
-    for w in words.iter_mut() {
-        *w = rng.next_u64();
-    }
-    let (ra, rb) = words.split_at(pairs);
+    words.resize((2 * pairs).next_multiple_of(LANES), 0);
+    lanes.fill(words);
+    let (ra, rb) = words[..2 * pairs].split_at(pairs);
     let half = n / 2;
     let (lo, hi) = out.split_at_mut(pairs);
     for (((c, s), &a), &b) in lo.iter_mut().zip(hi.iter_mut()).zip(ra).zip(rb) {
@@ -157,6 +156,7 @@ pub(crate) fn fill<const F: bool>(rng: &mut Stream, words: &mut Vec<u64>, out: &
 mod tests {
     use super::*;
     use crate::filter::rng;
+    use rand::RngCore;
 
     fn ulps(a: f64, b: f64) -> f64 {
         (a - b).abs() / (b.abs().max(f64::MIN_POSITIVE) * f64::EPSILON)
@@ -245,7 +245,7 @@ mod tests {
     }
 
     fn draws(n: usize, seed: u64, fma: bool) -> Vec<f64> {
-        let mut s = rng::stream(seed, 0, 0);
+        let mut s = Lanes::from_stream(&mut rng::stream(seed, 0, 0));
         let mut words = Vec::new();
         let mut out = vec![0.0; n];
         // Odd and even batch sizes, as the filter uses them.
@@ -322,7 +322,7 @@ mod tests {
     fn fill_repeats_with_the_seed_and_handles_odd_lengths() {
         assert_eq!(draws(2001, 3, false), draws(2001, 3, false));
         assert_ne!(draws(2001, 3, false), draws(2001, 4, false));
-        let mut s = rng::stream(0, 0, 0);
+        let mut s = Lanes::from_stream(&mut rng::stream(0, 0, 0));
         let mut one = [f64::NAN];
         fill::<false>(&mut s, &mut Vec::new(), &mut one);
         assert!(one[0].is_finite());

@@ -471,8 +471,9 @@ pub(super) fn run_scalar_body<const F: bool>(
         missing,
     };
     let mut words = Vec::new();
+    let mut lanes = rng::Lanes::from_stream(rng);
     let mut xs = vec![0.0; np];
-    normal::fill::<F>(rng, &mut words, &mut xs);
+    normal::fill::<F>(&mut lanes, &mut words, &mut xs);
     for x in &mut xs {
         *x = fma::<F>(prep.l0[0], *x, model.x0[0]);
     }
@@ -499,7 +500,7 @@ pub(super) fn run_scalar_body<const F: bool>(
         out.innovations[t] = if is_missing { f64::NAN } else { zt - h * m };
 
         // 1. The step's normal draws, in one batch that vectorises.
-        normal::fill::<F>(rng, &mut words, &mut noise);
+        normal::fill::<F>(&mut lanes, &mut words, &mut noise);
         // 2-3. Propagate, weight and sum in one pass that vectorises. Every
         // log-density term is <= its constant, so `m0` (the previous largest
         // log-weight, shifted) bounds the new ones and scales the weights

@@ -20,7 +20,7 @@
 
 use super::model::Model;
 use super::particle::{run_scalar_body, Options, Output, Prepared};
-use super::rng::Stream;
+use super::rng::{Lanes, Stream, LANES};
 use crate::Error;
 
 #[cfg(target_arch = "x86_64")]
@@ -95,6 +95,87 @@ pub(super) fn run_scalar(
         return unsafe { run_scalar_avx2(model, z, n, missing, opts, prep, rng) };
     }
     run_scalar_body::<false>(model, z, n, missing, opts, prep, rng)
+}
+
+/// [`Lanes::fill`]: the eight Xoshiro256++ generators in one AVX-512
+/// register per state word, or two AVX2 registers (rotations as two shifts),
+/// or portable code.
+pub(super) fn fill_lanes(lanes: &mut Lanes, out: &mut [u64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx512() {
+        // SAFETY: the processor reported AVX-512 F.
+        return unsafe { fill_lanes_avx512(&mut lanes.s, out) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2_fma() {
+        // SAFETY: the processor reported AVX2.
+        return unsafe { fill_lanes_avx2(&mut lanes.s, out) };
+    }
+    lanes.fill_portable(out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn fill_lanes_avx512(s: &mut [[u64; LANES]; 4], out: &mut [u64]) {
+    use std::arch::x86_64::{
+        _mm512_add_epi64, _mm512_loadu_si512, _mm512_rol_epi64, _mm512_slli_epi64,
+        _mm512_storeu_si512, _mm512_xor_si512,
+    };
+    // SAFETY: each row holds eight u64, one 512-bit vector.
+    let [mut s0, mut s1, mut s2, mut s3] =
+        s.map(|row| unsafe { _mm512_loadu_si512(row.as_ptr().cast()) });
+    for chunk in out.chunks_exact_mut(LANES) {
+        let r = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
+        // SAFETY: the chunk holds eight u64.
+        unsafe { _mm512_storeu_si512(chunk.as_mut_ptr().cast(), r) };
+        let t = _mm512_slli_epi64::<17>(s1);
+        s2 = _mm512_xor_si512(s2, s0);
+        s3 = _mm512_xor_si512(s3, s1);
+        s1 = _mm512_xor_si512(s1, s2);
+        s0 = _mm512_xor_si512(s0, s3);
+        s2 = _mm512_xor_si512(s2, t);
+        s3 = _mm512_rol_epi64::<45>(s3);
+    }
+    for (row, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
+        // SAFETY: as for the loads.
+        unsafe { _mm512_storeu_si512(row.as_mut_ptr().cast(), v) };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fill_lanes_avx2(s: &mut [[u64; LANES]; 4], out: &mut [u64]) {
+    use std::arch::x86_64::{
+        __m256i, _mm256_add_epi64, _mm256_loadu_si256, _mm256_or_si256, _mm256_slli_epi64,
+        _mm256_srli_epi64, _mm256_storeu_si256, _mm256_xor_si256,
+    };
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn rol<const K: i32, const R: i32>(x: __m256i) -> __m256i {
+        _mm256_or_si256(_mm256_slli_epi64::<K>(x), _mm256_srli_epi64::<R>(x))
+    }
+    for half in 0..2 {
+        let o = 4 * half;
+        // SAFETY: o + 4 <= 8, the length of each row.
+        let [mut s0, mut s1, mut s2, mut s3] =
+            s.map(|row| unsafe { _mm256_loadu_si256(row[o..].as_ptr().cast()) });
+        for chunk in out.chunks_exact_mut(LANES) {
+            let r = _mm256_add_epi64(rol::<23, 41>(_mm256_add_epi64(s0, s3)), s0);
+            // SAFETY: o + 4 <= 8, the chunk's length.
+            unsafe { _mm256_storeu_si256(chunk[o..].as_mut_ptr().cast(), r) };
+            let t = _mm256_slli_epi64::<17>(s1);
+            s2 = _mm256_xor_si256(s2, s0);
+            s3 = _mm256_xor_si256(s3, s1);
+            s1 = _mm256_xor_si256(s1, s2);
+            s0 = _mm256_xor_si256(s0, s3);
+            s2 = _mm256_xor_si256(s2, t);
+            s3 = rol::<45, 19>(s3);
+        }
+        for (row, v) in s.iter_mut().zip([s0, s1, s2, s3]) {
+            // SAFETY: as for the loads.
+            unsafe { _mm256_storeu_si256(row[o..].as_mut_ptr().cast(), v) };
+        }
+    }
 }
 
 /// `sum w`, `sum w d`, `sum w d^2`, `sum w^2` (`d = x - c`) and `max l` in
@@ -180,6 +261,29 @@ mod tests {
     use crate::filter::particle::{Likelihood, Proposal};
     use crate::filter::resample::Resampler;
     use crate::filter::rng;
+
+    #[test]
+    fn vector_lanes_equal_the_portable_lanes() {
+        let base = Lanes::from_stream(&mut rng::stream(21, 0, 0));
+        let mut want = vec![0u64; 8 * 50];
+        let mut a = base.clone();
+        a.fill_portable(&mut want);
+        let mut got = vec![0u64; 8 * 50];
+        let mut b = base.clone();
+        if has_avx2_fma() {
+            // SAFETY: the processor reported AVX2.
+            unsafe { fill_lanes_avx2(&mut b.s, &mut got) };
+            assert_eq!(got, want);
+            assert_eq!(a.s, b.s);
+        }
+        if has_avx512() {
+            let mut c = base.clone();
+            // SAFETY: the processor reported AVX-512 F.
+            unsafe { fill_lanes_avx512(&mut c.s, &mut got) };
+            assert_eq!(got, want);
+            assert_eq!(a.s, c.s);
+        }
+    }
 
     #[test]
     fn avx512_and_avx2_builds_give_the_same_numbers() {
