@@ -19,9 +19,12 @@
 //!    when the threshold is 1: the study's filter), resetting `l^i = -ln N`.
 //!
 //! The one-state, one-measurement model takes a fast path written in
-//! scalars. Randomness comes from one [`Stream`] per run; [`run_many`] gives
-//! channel `c`, run `r` the stream `(seed, c, r)`, so results do not depend
-//! on the thread count.
+//! scalars, which draws each step's normals in one batch by a vectorised
+//! Box-Muller transform (module `normal`) from eight Xoshiro256++
+//! generators seeded from the run's stream ([`rng::Lanes`]). Randomness
+//! comes from one [`Stream`] per run; [`run_many`] gives channel `c`, run
+//! `r` the stream `(seed, c, r)`, so results do not depend on the thread
+//! count.
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
