@@ -18,7 +18,9 @@
 //!
 //! * `u1 = 2 - 1.m` with `m` the word's top 52 bits: in `(0, 1]`, so the
 //!   logarithm is finite; the largest `|z|` is `sqrt(104 ln 2) = 8.49`, and
-//!   `P(|Z| > 8.49) = 2e-17`, far beyond what a filter can see;
+//!   `P(|Z| > 8.49) = 2e-17` (the radii are discrete only where `u1` is a
+//!   few multiples of `2^-52`, `|z| > 8.3`), far beyond what a filter can
+//!   see;
 //! * the angle: the word's top 2 bits pick the quadrant `q`, its next 52 the
 //!   offset `a` in `[-pi/4, pi/4)`, `theta = q pi/2 + a`, uniform on the
 //!   circle; `sin a`, `cos a` by their Taylor polynomials (to degree 15 and
@@ -300,18 +302,20 @@ mod tests {
                 })
                 .fold(0.0, f64::max);
             assert!(nf.sqrt() * d < 1.95, "KS sqrt(n) D = {}", nf.sqrt() * d);
-            // Tails: the count beyond |z| > 3 is binomial(n, 2.6998e-3)
-            // (mean 2700, sd 52) and beyond 4.5 (p = 6.795e-6: mean 6.8);
-            // 5 sd bounds for the first, and for the second the Poisson
-            // range [0, 20] (P(> 20) = 2e-5).
+            // Tails: the counts beyond |z| > 3 and > 4 are binomial(n, p)
+            // with p = 2.6998e-3 (mean 2700, sd 52) and 6.3342e-5 (mean
+            // 63.3, sd 8.0); 5 sd bounds both ways (false alarm 6e-7 in the
+            // normal limit; for the second the exact Poisson tails beyond
+            // the bounds are 5e-9 below and 2e-6 above).
             let beyond = |c: f64| x.iter().filter(|v| v.abs() > c).count() as f64;
-            let (t3, p3) = (beyond(3.0), 2.699_796e-3);
-            assert!(
-                (t3 - nf * p3).abs() < 5.0 * (nf * p3 * (1.0 - p3)).sqrt(),
-                "beyond 3: {t3}"
-            );
-            let t45 = beyond(4.5);
-            assert!(t45 <= 20.0, "beyond 4.5: {t45}");
+            for (c, p) in [(3.0, 2.699_796e-3), (4.0, 6.334_248e-5)] {
+                let t = beyond(c);
+                assert!(
+                    (t - nf * p).abs() < 5.0 * (nf * p * (1.0 - p)).sqrt(),
+                    "beyond {c}: {t}, expected {}",
+                    nf * p
+                );
+            }
             // Both signs in each tail, and nothing past the 8.49 bound.
             assert!(x[0] < -3.0 && x[n - 1] > 3.0);
             assert!(x[0] >= -8.5 && x[n - 1] <= 8.5);
