@@ -19,9 +19,12 @@
 //!    when the threshold is 1: the study's filter), resetting `l^i = -ln N`.
 //!
 //! The one-state, one-measurement model takes a fast path written in
-//! scalars. Randomness comes from one [`Stream`] per run; [`run_many`] gives
-//! channel `c`, run `r` the stream `(seed, c, r)`, so results do not depend
-//! on the thread count.
+//! scalars, which draws each step's normals in one batch by a vectorised
+//! Box-Muller transform (module `normal`) from eight Xoshiro256++
+//! generators seeded from the run's stream ([`rng::Lanes`]). Randomness
+//! comes from one [`Stream`] per run; [`run_many`] gives channel `c`, run
+//! `r` the stream `(seed, c, r)`, so results do not depend on the thread
+//! count.
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -30,6 +33,7 @@ use rayon::prelude::*;
 use super::dense;
 use super::kalman::LN_2PI;
 use super::model::{self, Model};
+use super::normal;
 use super::resample::{self, Resampler, Scratch};
 use super::rng::{self, Stream};
 use crate::Error;
@@ -341,6 +345,12 @@ fn prepare(model: &Model, opts: &Options) -> Result<Prepared, Error> {
     })
 }
 
+/// [`prepare`] for the tests of [`super::simd`].
+#[cfg(test)]
+pub(super) fn prepare_for_test(model: &Model, opts: &Options) -> Prepared {
+    prepare(model, opts).unwrap()
+}
+
 fn vanished(t: usize) -> Error {
     Error::InvalidParameter(format!(
         "the particle weights became NaN at step {t} (the particles diverged: is the \
@@ -463,13 +473,17 @@ pub(super) fn run_scalar_body<const F: bool>(
         loglik: 0.0,
         missing,
     };
-    let mut xs: Vec<f64> = (0..np)
-        .map(|_| model.x0[0] + prep.l0[0] * normal(rng))
-        .collect();
-    // Three spare slots for resample::systematic_values (both buffers, as
-    // they are swapped).
-    xs.extend([0.0; 3]);
-    let mut xs_new = vec![0.0; np + 3];
+    let mut words = Vec::new();
+    let mut lanes = rng::Lanes::from_stream(rng);
+    let mut xs = vec![0.0; np];
+    normal::fill::<F>(&mut lanes, &mut words, &mut xs);
+    for x in &mut xs {
+        *x = fma::<F>(prep.l0[0], *x, model.x0[0]);
+    }
+    // Spare slots for resample::systematic_values (both buffers, as they
+    // are swapped).
+    xs.extend([0.0; resample::SPARE]);
+    let mut xs_new = vec![0.0; np + resample::SPARE];
     let mut lw = vec![-ln_np; np];
     let mut w = vec![0.0; np];
     let mut idx = vec![0usize; np];
@@ -488,10 +502,8 @@ pub(super) fn run_scalar_body<const F: bool>(
         out.innovation_var[t] = h * pp * h + prep.r_cov[0];
         out.innovations[t] = if is_missing { f64::NAN } else { zt - h * m };
 
-        // 1. The step's normal draws, in one tight loop.
-        for e in &mut noise {
-            *e = normal(rng);
-        }
+        // 1. The step's normal draws, in one batch that vectorises.
+        normal::fill::<F>(&mut lanes, &mut words, &mut noise);
         // 2-3. Propagate, weight and sum in one pass that vectorises. Every
         // log-density term is <= its constant, so `m0` (the previous largest
         // log-weight, shifted) bounds the new ones and scales the weights
