@@ -72,8 +72,9 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import optimize, stats
+from scipy import stats
 
+from imunoise import _core
 from imunoise.allan import AllanResult
 from imunoise.errors import InvalidParameterError, TooShortError
 
@@ -248,42 +249,6 @@ def _basis(tau: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     )
 
 
-def _wnnls(
-    f: npt.NDArray[np.float64],
-    avar: npt.NDArray[np.float64],
-    edf: npt.NDArray[np.float64],
-    iterations: int = 40,
-    start: npt.NDArray[np.float64] | None = None,
-) -> npt.NDArray[np.float64]:
-    """Maximum likelihood of ``c >= 0`` under ``avar ~ (f c) chi2_edf / edf``.
-
-    Iteratively reweighted NNLS with weights ``edf / (2 model^2)``, the
-    inverse variance of each point under the fitted model. Its fixed point
-    solves the likelihood's score equations (the estimates are gamma
-    distributed: this is the gamma GLM with identity link, constrained to
-    non-negative coefficients), so it is the constrained maximum likelihood.
-    ``start`` (a model curve) warm-starts the weights.
-    """
-    tiny = 1e-300
-    root = np.sqrt(edf / 2.0)
-    model = np.maximum(avar if start is None else start, tiny)
-    c = np.zeros(f.shape[1])
-    for _ in range(iterations):
-        w = root / model
-        a = f * w[:, None]
-        # Columns scaled to unit norm: the five basis functions span decades.
-        scale = np.sqrt(np.einsum("ij,ij->j", a, a))
-        scale[scale == 0] = 1.0
-        sol, _ = optimize.nnls(a / scale, avar * w, maxiter=50 * f.shape[1])
-        c = sol / scale
-        new = np.maximum(f @ c, tiny)
-        change = float(np.max(np.abs(new - model) / model))
-        model = new
-        if change < 1e-7:
-            break
-    return c
-
-
 def _check(result: AllanResult, sensor: str) -> None:
     if sensor not in _UNITS:
         raise InvalidParameterError(f"unknown sensor {sensor!r}; choose 'gyro' or 'accel'")
@@ -331,14 +296,6 @@ def _term(  # noqa: PLR0917 (private; the fields of NoiseTerm in order)
     )
 
 
-def _loglik(
-    avar: npt.NDArray[np.float64], model: npt.NDArray[np.float64], edf: npt.NDArray[np.float64]
-) -> float:
-    """Log-likelihood of the estimates under ``avar ~ model chi2_edf / edf``."""
-    m = np.maximum(model, 1e-300)
-    return float(np.sum(-(edf / 2.0) * (avar / m + np.log(m))))
-
-
 def _select(
     f: npt.NDArray[np.float64],
     avar: npt.NDArray[np.float64],
@@ -347,26 +304,20 @@ def _select(
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
     """Fit every subset of terms; keep the one with the lowest BIC.
 
-    The likelihood is the chi-squared law of each point with its EDF
-    divided by ``infl`` (neighbouring taus share their data, so the points
-    carry fewer independent degrees of freedom than their count), and the
-    penalty is ``log(points / infl)`` per term.
+    Each subset's fit is the constrained maximum likelihood of ``c >= 0``
+    under ``avar ~ (f c) chi2_edf / edf``: iteratively reweighted NNLS with
+    the weights ``edf / (2 model^2)``, the inverse variance of each point
+    under the fitted model (the gamma GLM with identity link; its fixed
+    point solves the score equations). A subset one of whose terms goes to
+    zero is a smaller subset and is skipped. The BIC's likelihood is the
+    chi-squared law of each point with its EDF divided by ``infl``
+    (neighbouring taus share their data, so the points carry fewer
+    independent degrees of freedom than their count), and the penalty is
+    ``log(points / infl)`` per term. The fits run in the Rust core
+    (``imunoise_core::noise_fit``), the subsets in parallel.
     """
-    n_eff = max(len(avar) / infl, 2.0)
-    best: tuple[float, npt.NDArray[np.float64], npt.NDArray[np.bool_]] | None = None
-    for mask_bits in range(1, 32):
-        mask = np.array([(mask_bits >> j) & 1 == 1 for j in range(5)])
-        c_sub = _wnnls(f[:, mask], avar, edf)
-        c = np.zeros(5)
-        c[mask] = c_sub
-        used = mask & (c > 0)
-        if not np.array_equal(used, mask):
-            continue  # a term of the subset went to zero: that is a smaller subset
-        bic = -2.0 * _loglik(avar, f @ c, edf / infl) + used.sum() * math.log(n_eff)
-        if best is None or bic < best[0]:
-            best = (bic, c, used)
-    assert best is not None  # the single-term subsets always fit
-    return best[1], best[2]
+    coef, used, _ = _core.noise_select(f, avar, edf, infl)
+    return coef, used
 
 
 def _fit(  # noqa: PLR0917 (private; identify's options passed through)
@@ -402,8 +353,8 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
         u = rng.random((bootstrap, int(group.max()) + 1))[:, group]
         draws = model * stats.chi2.ppf(u, edf) / edf
         boot = np.zeros((bootstrap, 5))
-        for b in range(bootstrap):
-            boot[b, used] = _wnnls(f[:, used], draws[b], edf, start=model)
+        # The refits, warm-started from the model, in parallel in the core.
+        boot[:, used] = _core.noise_refit(np.ascontiguousarray(f[:, used]), draws, edf, model)
     cov = np.zeros((5, 5))
     if boot is None:
         # Fisher information of the used coefficients under the chi-squared

@@ -11,6 +11,9 @@
 //! * [`filter`]: Kalman (with RTS smoother and steady state), adaptive
 //!   Kalman (Sage-Husa, innovation-based) and particle filters, and the
 //!   resamplers, on a small dense linear Gaussian model.
+//! * [`noise_fit`]: the constrained maximum-likelihood fit of the IEEE 952
+//!   noise terms to an Allan variance curve (NNLS, reweighting, BIC term
+//!   selection, bootstrap refits).
 //! * [`sum`]: compensated summation, so that long logs keep their digits.
 //!
 //! ```
@@ -32,6 +35,7 @@
 pub mod allan;
 pub mod error;
 pub mod filter;
+pub mod noise_fit;
 pub mod simulate;
 pub mod sum;
 
