@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 
-def make_log(path: Path) -> None:
+def signals() -> tuple[np.ndarray, np.ndarray]:
+    """The log's gyro and accelerometer channels, (1e6, 3) each, SI."""
     import imunoise
 
     n_s, fs = 10_000.0, 100.0
@@ -37,7 +38,12 @@ def make_log(path: Path) -> None:
         seed=1,
     )
     a = imunoise.simulate(n_s, fs, arw=0.05 / 60, bias_instability=5e-4, channels=3, seed=2)
-    t = np.arange(g.shape[0]) / fs
+    return g, a
+
+
+def make_log(path: Path) -> None:
+    g, a = signals()
+    t = np.arange(g.shape[0]) / 100.0
     data = np.column_stack([t, g, a])
     header = "t,gx,gy,gz,ax,ay,az\ns,rad/s,rad/s,rad/s,m/s^2,m/s^2,m/s^2"
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.9g")

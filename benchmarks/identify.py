@@ -1,0 +1,88 @@
+"""imunoise.identify on 6 channels: the Rust fit against the scipy reference.
+
+The channels are those of ``benchmarks/analyze.py`` (three gyro and three
+accelerometer axes, 1e6 samples each at 100 Hz); their Allan deviations
+are computed once, as ``imunoise analyze`` does (mean removed, the default
+tau grid, 68.3 % intervals). Then ``identify`` (the default: BIC over the
+31 subsets, 200 bootstrap refits) runs on the same six AllanResults two
+ways, in this process, best of several runs:
+
+* the scipy reference: the subset fits and the bootstrap refits of
+  ``tests/test_noise_fit.py`` (iteratively reweighted
+  ``scipy.optimize.nnls`` in a Python loop, the implementation identify had
+  before), put in place of the core's functions;
+* imunoise: the Rust core (``imunoise_core::noise_fit``), subsets and
+  refits in parallel.
+
+The chi-squared quantile draws of the bootstrap are scipy's in both. Not a
+test; the figures are for this machine, the ratio is what to compare.
+
+    python benchmarks/identify.py [--runs 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE), str(HERE.parent / "tests")]
+
+
+def best(fn: Callable[[], object], runs: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def main() -> None:
+    import imunoise
+    from analyze import signals
+    from imunoise import _core
+    from test_noise_fit import ref_refit, ref_select
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=5)
+    args = ap.parse_args()
+    g, a = signals()
+    v = np.column_stack([g, a])
+    results = imunoise.allan(v - v.mean(axis=0), 100.0, taus="log", ci=0.683)
+    sensors = ["gyro"] * 3 + ["accel"] * 3
+
+    def run() -> list[dict[str, object]]:
+        pairs = zip(results, sensors, strict=True)
+        return [imunoise.identify(r, sensor=s).to_dict() for r, s in pairs]
+
+    t_rust, out_rust = best(run, args.runs)
+    fast = (_core.noise_select, _core.noise_refit)
+    _core.noise_select, _core.noise_refit = ref_select, ref_refit  # type: ignore[assignment]
+    try:
+        t_ref, out_ref = best(run, args.runs)
+    finally:
+        _core.noise_select, _core.noise_refit = fast
+    worst = 0.0
+    for dr, dp in zip(out_rust, out_ref, strict=True):  # type: ignore[call-overload]
+        for sym, t in dp["terms"].items():
+            if t["value"] is not None:
+                worst = max(worst, abs(dr["terms"][sym]["value"] / t["value"] - 1.0))
+    n_tau = len(results[0])
+    print(
+        f"identify on 6 channels ({n_tau} taus each, BIC over 31 subsets, "
+        f"200 bootstrap refits), best of {args.runs}"
+    )
+    print(f"{'scipy reference (nnls in a Python loop)':42} {t_ref:8.3f} s")
+    print(f"{'imunoise (Rust noise_fit)':42} {t_rust:8.3f} s")
+    print(f"speed-up: {t_ref / t_rust:.1f}x")
+    print(f"largest relative difference of a term between the two: {worst:.1e}")
+
+
+if __name__ == "__main__":
+    main()
