@@ -27,6 +27,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -47,7 +48,7 @@ def main() -> None:
     import imunoise
     from analyze import signals
     from imunoise import _core
-    from test_noise_fit import ref_refit, ref_select
+    from test_noise_fit import problem, ref_refit, ref_select
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
@@ -68,6 +69,25 @@ def main() -> None:
         t_ref, out_ref = best(run, args.runs)
     finally:
         _core.noise_select, _core.noise_refit = fast
+    # The fits alone (what the core took over): selection and 200 refits
+    # per channel on the same curves and draws, without the quantile draws.
+    probs = [problem(r) for r in results]
+    rng = np.random.default_rng(0)
+    draws = []
+    for f, avar, edf, infl in probs:
+        c = _core.noise_select(f, avar, edf, infl)[0]
+        draws.append((f @ c) * rng.chisquare(edf, size=(200, len(edf))) / edf)
+
+    def fits(select: Callable[..., Any], refit: Callable[..., Any]) -> Callable[[], None]:
+        def go() -> None:
+            for (f, avar, edf, infl), d in zip(probs, draws, strict=True):
+                c, used, _ = select(f, avar, edf, infl)
+                refit(np.ascontiguousarray(f[:, used]), d, edf, f @ c)
+
+        return go
+
+    f_ref, _ = best(fits(ref_select, ref_refit), args.runs)
+    f_rust, _ = best(fits(_core.noise_select, _core.noise_refit), args.runs)
     worst = 0.0
     for dr, dp in zip(out_rust, out_ref, strict=True):  # type: ignore[call-overload]
         for sym, t in dp["terms"].items():
@@ -81,6 +101,10 @@ def main() -> None:
     print(f"{'scipy reference (nnls in a Python loop)':42} {t_ref:8.3f} s")
     print(f"{'imunoise (Rust noise_fit)':42} {t_rust:8.3f} s")
     print(f"speed-up: {t_ref / t_rust:.1f}x")
+    print("of which the fits (31 subsets + 200 refits a channel, no quantile draws):")
+    print(f"{'  scipy reference':42} {f_ref:8.3f} s")
+    print(f"{'  imunoise':42} {f_rust:8.3f} s")
+    print(f"  speed-up: {f_ref / f_rust:.1f}x")
     print(f"largest relative difference of a term between the two: {worst:.1e}")
 
 
