@@ -158,9 +158,11 @@ impl Design {
         }
     }
 
-    /// The fit of the checked curve `avar`, warm-started from the model
-    /// curve `start` (default: `avar` itself), at most `iterations` steps.
-    /// Returns the coefficients `c` (length [`cols`](Design::cols)).
+    /// The fit of the curve `avar`, warm-started from the model curve
+    /// `start` (default: `avar` itself), at most `iterations` steps. Both
+    /// must have passed [`check_curve`](Design::check_curve) (one finite
+    /// value `>= 0` a point). Returns the coefficients `c` (length
+    /// [`cols`](Design::cols)).
     #[must_use]
     pub fn fit(
         &self,
@@ -169,6 +171,7 @@ impl Design {
         iterations: usize,
     ) -> Vec<f64> {
         let (rows, cols) = (self.rows, self.cols);
+        debug_assert!(avar.len() == rows && start.map_or(true, |s| s.len() == rows));
         let mut model: Vec<f64> = start.unwrap_or(avar).iter().map(|v| v.max(TINY)).collect();
         let mut c = vec![0.0; cols];
         let mut a = vec![0.0; rows * cols];
