@@ -13,6 +13,7 @@ use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
 mod filters;
+mod noise;
 mod stream;
 mod text;
 
@@ -225,6 +226,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<stream::AllanStream>()?;
     m.add_function(wrap_pyfunction!(text::parse_text, m)?)?;
     filters::register(m)?;
+    noise::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
