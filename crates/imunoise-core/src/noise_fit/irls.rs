@@ -171,7 +171,7 @@ impl Design {
         iterations: usize,
     ) -> Vec<f64> {
         let (rows, cols) = (self.rows, self.cols);
-        debug_assert!(avar.len() == rows && start.map_or(true, |s| s.len() == rows));
+        debug_assert!(avar.len() == rows && start.is_none_or(|s| s.len() == rows));
         let mut model: Vec<f64> = start.unwrap_or(avar).iter().map(|v| v.max(TINY)).collect();
         let mut c = vec![0.0; cols];
         let mut a = vec![0.0; rows * cols];

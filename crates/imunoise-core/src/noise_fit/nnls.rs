@@ -46,7 +46,7 @@ const DEPENDENT: f64 = 1e-12;
 /// When `a.len()` is not a multiple of `rows` or `b.len() != rows`.
 #[must_use]
 pub fn solve(a: &[f64], rows: usize, b: &[f64], max_iter: usize) -> Vec<f64> {
-    assert!(rows > 0 && a.len() % rows == 0 && b.len() == rows);
+    assert!(rows > 0 && a.len().is_multiple_of(rows) && b.len() == rows);
     let n = a.len() / rows;
     let col = |j: usize| &a[j * rows..(j + 1) * rows];
     let b_norm = norm(b);

@@ -79,7 +79,7 @@ pub fn select(
         .collect();
     let mut best: Option<(f64, Vec<f64>)> = None;
     for (bic, coef) in scored.into_iter().flatten() {
-        if best.as_ref().map_or(true, |b| bic < b.0) {
+        if best.as_ref().is_none_or(|b| bic < b.0) {
             best = Some((bic, coef));
         }
     }
