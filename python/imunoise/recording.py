@@ -65,6 +65,7 @@ __all__ = [
     "Recording",
     "Timing",
     "analyse_timing",
+    "uniform_error",
 ]
 
 FILLS = ("keep", "interpolate", "drop")
@@ -407,27 +408,15 @@ class Recording:
         and the way out: read again with ``fill="interpolate"`` (``--fill
         interpolate``), or, for NaN/Inf samples, ``fill="drop"``.
         """
-        problems = self.timing.problems()
-        if not problems:
-            return
-        where = f"{self.source}: " if self.source else ""
-        advice = (
-            f"{what} needs finite, uniformly spaced samples; read the log with "
-            "fill='interpolate' (--fill interpolate) to mend it"
+        error = uniform_error(
+            self.timing,
+            self.names,
+            self.source,
+            what,
+            lambda i, c: (float(self.values[i, c]), float(self.time[i])),
         )
-        t = self.timing
-        if t.nonfinite:
-            i = t.first_nonfinite
-            assert i is not None
-            c = self.names.index(t.first_nonfinite_channel or self.names[0])
-            v = float(self.values[i, c])
-            more = f" ({t.nonfinite} such samples)" if t.nonfinite > 1 else ""
-            advice += ", or fill='drop' (--fill drop) to drop them"
-            raise NonFiniteError(
-                f"{where}channel {self.names[c]}: sample {i} is {'NaN' if math.isnan(v) else v} "
-                f"(t = {self.time[i]:.6g} s){more}: {advice}"
-            )
-        raise NonUniformError(f"{where}{problems[0]}: {advice}")
+        if error is not None:
+            raise error
 
     def to_dict(self, samples: bool = False) -> dict[str, Any]:
         """JSON-ready summary (channels, rate, timing); with the arrays when ``samples``."""
@@ -446,6 +435,40 @@ class Recording:
             d["time_s"] = self.time.tolist()
             d["values"] = {c.name: self.values[:, i].tolist() for i, c in enumerate(self.channels)}
         return d
+
+
+def uniform_error(
+    timing: Timing,
+    names: Sequence[str],
+    source: str,
+    what: str,
+    sample: Callable[[int, int], tuple[float, float]],
+) -> NonFiniteError | NonUniformError | None:
+    """The error :meth:`Recording.require_uniform` raises for ``timing`` (None: no problem).
+
+    ``sample(i, c)`` is ``(value, time)`` of sample ``i`` of channel ``c``
+    (the first non-finite one, for the message).
+    """
+    problems = timing.problems()
+    if not problems:
+        return None
+    where = f"{source}: " if source else ""
+    advice = (
+        f"{what} needs finite, uniformly spaced samples; read the log with "
+        "fill='interpolate' (--fill interpolate) to mend it"
+    )
+    if timing.nonfinite:
+        i = timing.first_nonfinite
+        assert i is not None
+        c = list(names).index(timing.first_nonfinite_channel or names[0])
+        v, t = sample(i, c)
+        more = f" ({timing.nonfinite} such samples)" if timing.nonfinite > 1 else ""
+        advice += ", or fill='drop' (--fill drop) to drop them"
+        return NonFiniteError(
+            f"{where}channel {names[c]}: sample {i} is {'NaN' if math.isnan(v) else v} "
+            f"(t = {t:.6g} s){more}: {advice}"
+        )
+    return NonUniformError(f"{where}{problems[0]}: {advice}")
 
 
 def _jsonable(obj: Any) -> Any:

@@ -29,7 +29,9 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -44,8 +46,11 @@ from imunoise.allan import (
     _results,
 )
 from imunoise.errors import InvalidParameterError, ShapeError, TooShortError
+from imunoise.io.chunks import ChunkSource
+from imunoise.io.stream_timing import TimingScan
+from imunoise.recording import Timing, uniform_error
 
-__all__ = ["STREAM_KINDS", "allan_stream", "npy_source"]
+__all__ = ["STREAM_KINDS", "Streamed", "allan_stream", "npy_source", "stream_passes"]
 
 STREAM_KINDS = ("overlapping", "standard", "hadamard", "overlapping_hadamard")
 
@@ -63,8 +68,8 @@ def _chunks(source: Source) -> Iterator[npt.NDArray[np.float64]]:
 
 
 def allan_stream(
-    source: Source,
-    rate: float,
+    source: Source | ChunkSource,
+    rate: float | None = None,
     *,
     kind: str = "overlapping",
     taus: str | npt.ArrayLike = "log",
@@ -76,11 +81,15 @@ def allan_stream(
 
     Parameters
     ----------
-    source : callable
+    source : callable or ChunkSource
         ``source()`` returns an iterable of ``(rows, channels)`` (or 1-D)
-        float chunks, the whole log from the start, the same each call.
-    rate : float
-        Sample rate, Hz.
+        float chunks, the whole log from the start, the same each call. A
+        :class:`~imunoise.io.chunks.ChunkSource` (a log file) also has its
+        timestamps checked in pass 1: a log that is not finite and uniform
+        is refused as :meth:`Recording.require_uniform` refuses it.
+    rate : float, optional
+        Sample rate, Hz; for a ChunkSource, default: the log's (given,
+        stated, or from its timestamps in pass 1).
     kind, taus, ci, noise
         As for :func:`imunoise.allan` (kinds limited to :data:`STREAM_KINDS`).
     max_memory : float
@@ -91,23 +100,80 @@ def allan_stream(
     AllanResult, or a tuple of them when the chunks have several channels.
 
     """
-    r = _check_rate(rate)
+    return stream_passes(
+        source, rate, kind=kind, taus=taus, ci=ci, noise=noise, max_memory=max_memory
+    ).results
+
+
+@dataclass(frozen=True)
+class Streamed:
+    """What :func:`stream_passes` learnt: the results, the rate (Hz) and the log's timing."""
+
+    results: AllanResult | tuple[AllanResult, ...]
+    rate: float
+    timing: Timing | None
+
+
+def _first_pass(
+    source: Source | ChunkSource,
+    rate: float | None,
+    observe: Callable[[npt.NDArray[np.float64]], None] | None,
+) -> tuple[Any, int, float, Timing | None]:
+    """(accumulator after pass 1, channels, rate, timing of a ChunkSource)."""
+    acc = _core.AllanStream()
+    channels = 0
+    scan = None
+    if isinstance(source, ChunkSource):
+        scan = TimingScan(source.table, source.time_index, source.given_rate)
+        for t, c in source.timed():
+            scan.add(t, c)
+            channels = c.shape[1]
+            acc.scan(c)
+            if observe is not None:
+                observe(c)
+    else:
+        for c in _chunks(source):
+            channels = c.shape[1]
+            acc.scan(np.ascontiguousarray(c))
+            if observe is not None:
+                observe(c)
+    timing = None
+    if scan is not None and isinstance(source, ChunkSource):
+        found, _, timing = scan.finish(source.names)
+        error = uniform_error(
+            timing,
+            source.names,
+            source.path,
+            "Allan analysis",
+            lambda _i, _c: scan.first_nonfinite(),
+        )
+        if error is not None:
+            raise error
+        rate = found if rate is None else rate
+    if rate is None:
+        raise InvalidParameterError("give the sample rate (rate=, Hz) of a plain chunk source")
+    return acc, channels, rate, timing
+
+
+def _checked(
+    kind: str, ci: float | None, noise: int | str | None, rate: float | None
+) -> int | None:
+    """The noise exponent chosen, once the options are checked."""
     _check_names(kind, "rate", ci)
     if kind not in STREAM_KINDS:
         raise InvalidParameterError(
             f"the {kind} variance is not streamed (it needs the whole record); "
             f"choose one of {', '.join(STREAM_KINDS)} or use imunoise.allan"
         )
-    alpha = _noise_alpha(noise)
-    acc = _core.AllanStream()
-    channels = 0
-    for c in _chunks(source):
-        channels = c.shape[1]
-        acc.scan(np.ascontiguousarray(c))
-    n = acc.samples()
-    if n < 2:
-        raise TooShortError(f"{n} samples are too few for any Allan variance")
-    factors, explicit = _factors(taus, r, n + 1)
+    if rate is not None:
+        _check_rate(rate)
+    return _noise_alpha(noise)
+
+
+def _fitting(
+    factors: list[int], kind: str, max_memory: float, channels: int, r: float
+) -> tuple[list[int], int]:
+    """(the factors whose window fits in ``max_memory``, the window), warning of those dropped."""
     d = 3 if "hadamard" in kind else 2
     window = int(max_memory // (8 * max(channels, 1)))
     fits = [m for m in factors if d * m + 1 <= window]
@@ -121,23 +187,64 @@ def allan_stream(
             f"taus from {big / r:g} s on are dropped: their window of {d} x tau needs "
             f"{(d * big + 1) * 8 * channels / 1e6:.0f} MB, more than max_memory="
             f"{max_memory / 1e6:.0f} MB",
-            stacklevel=2,
+            stacklevel=4,
         )
+    return fits, window
+
+
+def stream_passes(
+    source: Source | ChunkSource,
+    rate: float | None = None,
+    *,
+    kind: str = "overlapping",
+    taus: str | npt.ArrayLike = "log",
+    ci: float | None = 0.683,
+    noise: int | str | None = None,
+    max_memory: float = 512e6,
+    observe: Callable[[npt.NDArray[np.float64]], None] | None = None,
+    check: Callable[[Timing | None], None] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Streamed:
+    """:func:`allan_stream`, with hooks: what an analysis does on the way.
+
+    ``observe(chunk)`` sees each ``(rows, channels)`` chunk of pass 1;
+    ``check(timing)`` runs between the passes (raise to stop before pass
+    2); ``progress(pass, rows)`` is called after each chunk of either pass.
+    """
+    alpha = _checked(kind, ci, noise, rate)
+
+    def seen(c: npt.NDArray[np.float64]) -> None:
+        if observe is not None:
+            observe(c)
+        if progress is not None:
+            progress(1, c.shape[0])
+
+    acc, channels, found, timing = _first_pass(source, rate, seen)
+    r = _check_rate(found)
+    if check is not None:
+        check(timing)
+    n = acc.samples()
+    if n < 2:
+        raise TooShortError(f"{n} samples are too few for any Allan variance")
+    factors, explicit = _factors(taus, r, n + 1)
+    fits, window = _fitting(factors, kind, max_memory, channels, r)
     acc.start(kind, fits, window)
-    seen = 0
+    total = 0
     for c in _chunks(source):
         acc.sweep(np.ascontiguousarray(c))
-        seen += c.shape[0]
-    if seen != n:
+        total += c.shape[0]
+        if progress is not None:
+            progress(2, c.shape[0])
+    if total != n:
         raise InvalidParameterError(
-            f"the source gave {seen} samples the second time and {n} the first; "
+            f"the source gave {total} samples the second time and {n} the first; "
             "it must give the same log each time it is called"
         )
     raw = acc.finish(r, alpha, ci is not None)
     if explicit and raw and raw[0][0].size < len(factors):
-        warnings.warn("taus too long for the record were dropped", stacklevel=2)
+        warnings.warn("taus too long for the record were dropped", stacklevel=3)
     results = _results(raw, kind=kind, rate=r, ci=ci, input_="rate")
-    return results[0] if channels == 1 else tuple(results)
+    return Streamed(results[0] if channels == 1 else tuple(results), r, timing)
 
 
 def npy_source(

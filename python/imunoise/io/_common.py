@@ -442,17 +442,19 @@ def _values(
     return values, channels
 
 
-def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]) -> F64:
-    """The time column in seconds (its unit given > stated > guessed, warned)."""
-    raw = _full(table.arrays[time_index])
-    bad = ~np.isfinite(raw)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise ReadError(
-            f"{table.path}: timestamp at {table.where(i)} (column "
-            f"{table.names[time_index]!r}) is {raw[i]}; fix the log or leave the time "
-            "column out (columns=..., with rate=)"
-        )
+def _bad_stamp(table: Table, time_index: int, i: int, value: float) -> ReadError:
+    """The error for a non-finite timestamp ``value`` at sample ``i``."""
+    return ReadError(
+        f"{table.path}: timestamp at {table.where(i)} (column "
+        f"{table.names[time_index]!r}) is {value}; fix the log or leave the time "
+        "column out (columns=..., with rate=)"
+    )
+
+
+def _time_factor(
+    table: Table, time_index: int, time_unit: str | None, raw: F64, notes: list[str]
+) -> float:
+    """The factor to seconds of the time column (given > stated > guessed from ``raw``)."""
     declared = table.time_unit if table.time_index == time_index else None
     if declared is None:
         declared = recognise_time(table.names[time_index])[1]
@@ -462,6 +464,17 @@ def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]
             f"time unit of column {table.names[time_index]!r}: {tu}, detected from its steps "
             "(the rate nearest 200 Hz); give time_unit= (--time-unit) to say otherwise"
         )
+    return factor
+
+
+def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]) -> F64:
+    """The time column in seconds (its unit given > stated > guessed, warned)."""
+    raw = _full(table.arrays[time_index])
+    bad = ~np.isfinite(raw)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise _bad_stamp(table, time_index, i, raw[i])
+    factor = _time_factor(table, time_index, time_unit, raw, notes)
     if factor == 1.0:  # the reader's own array: no copy needed, the Recording freezes it
         return raw if isinstance(table.arrays[time_index], Chunked) else raw.copy()
     return raw * factor
@@ -470,6 +483,16 @@ def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]
 def _rate(table: Table, dt: F64 | None, rate: float | None, notes: list[str]) -> tuple[float, str]:
     """(nominal rate, where it came from): given > stated in the file > median step."""
     if dt is None:
+        return rate_of_steps(table, None, rate, notes)
+    pos = dt[dt > 0]
+    return rate_of_steps(table, float(np.median(pos)) if pos.size else math.nan, rate, notes)
+
+
+def rate_of_steps(
+    table: Table, median: float | None, rate: float | None, notes: list[str]
+) -> tuple[float, str]:
+    """:func:`_rate` from the median positive step (None: no timestamps; NaN: none positive)."""
+    if median is None:
         if rate is not None:
             return rate, "given"
         if table.rate is not None:
@@ -478,20 +501,18 @@ def _rate(table: Table, dt: F64 | None, rate: float | None, notes: list[str]) ->
             f"{table.path}: no timestamps and no rate in the file; give the sample rate "
             "with rate= (--rate HZ)"
         )
-    pos = dt[dt > 0]
-    median = float(np.median(pos)) if pos.size else math.nan
     if rate is not None:
-        if pos.size and abs(median * rate - 1.0) > 0.05:
+        if not math.isnan(median) and abs(median * rate - 1.0) > 0.05:
             msg = (
                 f"{table.path}: the rate given, {rate:g} Hz, is not that of the timestamps "
                 f"({1.0 / median:.6g} Hz, median step)"
             )
-            warnings.warn(msg, UserWarning, stacklevel=4)
+            warnings.warn(msg, UserWarning, stacklevel=5)
             notes.append(msg)
         return rate, "given"
     if table.rate is not None:
         return table.rate, "file"
-    if not pos.size:
+    if math.isnan(median):
         raise ReadError(
             f"{table.path}: the timestamps never advance, so they give no rate; "
             "give it with rate= (--rate HZ)"
@@ -499,15 +520,20 @@ def _rate(table: Table, dt: F64 | None, rate: float | None, notes: list[str]) ->
     return float(f"{1.0 / median:.9g}"), "timestamps"  # no float noise in the rate
 
 
+def backward_error(table: Table, i: int, before: float, after: float, count: int) -> TimestampError:
+    """The error for ``count`` backward steps, the first from sample ``i`` (``before`` s) on."""
+    return TimestampError(
+        f"{table.path}: timestamps go backwards at {table.where(i + 1)} "
+        f"({before:.9g} s, then {after:.9g} s; {count} such step(s)); "
+        "fix the log, or read it with fill='drop' (--fill drop) to drop those samples"
+    )
+
+
 def _refuse_backward(table: Table, time: F64, dt: F64) -> None:
     back = dt < 0
     if back.any():
         i = int(np.argmax(back))
-        raise TimestampError(
-            f"{table.path}: timestamps go backwards at {table.where(i + 1)} "
-            f"({time[i]:.9g} s, then {time[i + 1]:.9g} s; {int(back.sum())} such step(s)); "
-            "fix the log, or read it with fill='drop' (--fill drop) to drop those samples"
-        )
+        raise backward_error(table, i, time[i], time[i + 1], int(back.sum()))
 
 
 def build(

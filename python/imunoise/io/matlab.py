@@ -33,9 +33,10 @@ if TYPE_CHECKING:
 
     from imunoise.io._common import Table
 
-__all__ = ["read_table"]
+__all__ = ["HDF5", "chosen", "corrupt73", "read_table"]
 
-_HDF5 = b"\x89HDF\r\n\x1a\n"
+HDF5 = b"\x89HDF\r\n\x1a\n"
+"""The HDF5 signature (MAT v7.3 files are HDF5)."""
 
 
 def _flatten(prefix: str, obj: Any, out: dict[str, Any]) -> None:
@@ -78,24 +79,33 @@ def _v73(path: Path) -> dict[str, Any]:
 
             f.visititems(visit)
     except (OSError, KeyError, ValueError) as e:
-        raise CorruptFileError(
-            f"{path}: not a readable MAT v7.3 (HDF5) file ({e}); is it truncated?"
-        ) from None
+        raise corrupt73(path, e) from None
     return out
+
+
+def corrupt73(path: Path, e: Exception) -> CorruptFileError:
+    """The error for a v7.3 (HDF5) file h5py cannot read."""
+    return CorruptFileError(f"{path}: not a readable MAT v7.3 (HDF5) file ({e}); is it truncated?")
 
 
 def read_table(path: Path, topic: str | None = None) -> Table:
     """The columns of a MAT file (``topic``: one variable or struct)."""
     with path.open("rb") as f:
         head = f.read(520)
-    variables = _v73(path) if head[512:520] == _HDF5 or head.startswith(_HDF5) else _v5(path)
-    if topic is not None:
-        chosen = {k: v for k, v in variables.items() if k == topic or k.startswith(topic + ".")}
-        if not chosen:
-            raise MissingDataError(
-                f"{path}: no variable {topic!r}; it holds {', '.join(variables) or 'none'}"
-            )
-        variables = chosen
+    variables = _v73(path) if head[512:520] == HDF5 or head.startswith(HDF5) else _v5(path)
+    variables = chosen(path, variables, topic)
     t = table_from_variables(str(path), "mat", variables)
     t.where = lambda i: f"row {i}"
     return t
+
+
+def chosen(path: Path, variables: dict[str, Any], topic: str | None) -> dict[str, Any]:
+    """The variables of ``topic`` (a variable or a struct's fields; all when None)."""
+    if topic is None:
+        return variables
+    out = {k: v for k, v in variables.items() if k == topic or k.startswith(topic + ".")}
+    if not out:
+        raise MissingDataError(
+            f"{path}: no variable {topic!r}; it holds {', '.join(variables) or 'none'}"
+        )
+    return out

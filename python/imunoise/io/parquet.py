@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -24,9 +25,48 @@ from imunoise.io._common import Table
 if TYPE_CHECKING:
     from pathlib import Path
 
-__all__ = ["read_table"]
+__all__ = ["column_array", "corrupt", "read_table", "table_of"]
+
+F64 = npt.NDArray[np.float64]
 
 _UNITS = {"s": "s", "ms": "ms", "us": "us", "ns": "ns"}
+
+
+def column_array(col: pa.Array | pa.ChunkedArray) -> tuple[F64, str | None] | None:
+    """A numeric column as float64 and its time unit (timestamps), or None (not numeric)."""
+    typ = col.type
+    if pa.types.is_timestamp(typ) or pa.types.is_duration(typ):
+        return col.cast(pa.int64()).to_numpy().astype(np.float64), _UNITS[typ.unit]
+    if pa.types.is_integer(typ) or pa.types.is_floating(typ):
+        return np.asarray(col.to_numpy(), dtype=np.float64), None
+    return None
+
+
+def corrupt(path: Path, e: Exception) -> CorruptFileError:
+    """The error for a Parquet file pyarrow cannot read."""
+    return CorruptFileError(f"{path}: not a readable Parquet file ({e}); is it truncated?")
+
+
+def table_of(path: Path, table: pa.Table) -> Table:
+    """The numeric columns of ``table``, read from the Parquet file ``path``."""
+    t = Table(path=str(path), format="parquet", names=[], arrays=[], where=lambda i: f"row {i}")
+    skipped = []
+    for name, col in zip(table.column_names, table.columns, strict=True):
+        got = column_array(col)
+        if got is None:
+            skipped.append(name)
+            continue
+        if got[1] is not None:
+            t.time_index = len(t.names)
+            t.time_unit = got[1]
+        t.names.append(name)
+        t.arrays.append(got[0])
+    if skipped:
+        t.notes.append(f"left out non-numeric column(s): {', '.join(skipped)}")
+    if table.num_rows == 0:
+        raise ReadError(f"{path}: no rows, no samples")
+    t.meta["columns"] = list(table.column_names)
+    return t
 
 
 def read_table(path: Path) -> Table:
@@ -34,27 +74,5 @@ def read_table(path: Path) -> Table:
     try:
         table = pq.read_table(path)
     except (pa.ArrowInvalid, pa.ArrowIOError, OSError) as e:
-        raise CorruptFileError(
-            f"{path}: not a readable Parquet file ({e}); is it truncated?"
-        ) from None
-    t = Table(path=str(path), format="parquet", names=[], arrays=[], where=lambda i: f"row {i}")
-    skipped = []
-    for name, col in zip(table.column_names, table.columns, strict=True):
-        typ = col.type
-        if pa.types.is_timestamp(typ) or pa.types.is_duration(typ):
-            t.time_index = len(t.names)
-            t.time_unit = _UNITS[typ.unit]
-            arr = col.cast(pa.int64()).to_numpy().astype(np.float64)
-        elif pa.types.is_integer(typ) or pa.types.is_floating(typ):
-            arr = np.asarray(col.to_numpy(), dtype=np.float64)
-        else:
-            skipped.append(name)
-            continue
-        t.names.append(name)
-        t.arrays.append(arr)
-    if skipped:
-        t.notes.append(f"left out non-numeric column(s): {', '.join(skipped)}")
-    if table.num_rows == 0:
-        raise ReadError(f"{path}: no rows, no samples")
-    t.meta["columns"] = list(table.column_names)
-    return t
+        raise corrupt(path, e) from None
+    return table_of(path, table)

@@ -36,6 +36,7 @@ import struct
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag1 import ReaderError as Ros1Error
 from rosbags.rosbag2 import ReaderError as Ros2Error
@@ -45,11 +46,13 @@ from imunoise.errors import CorruptFileError, MissingDataError, ReadError
 from imunoise.io._common import Table
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
     from pathlib import Path
 
-__all__ = ["IMU_TYPE", "read_table"]
+__all__ = ["IMU_TYPE", "ZERO_STAMPS", "imu_rows", "imu_table", "read_table"]
 
 IMU_TYPE = "sensor_msgs/msg/Imu"
+ZERO_STAMPS = "every header stamp is zero: the bag's receive times are used"
 _NAMES = ["stamp", "angular_velocity.x", "angular_velocity.y", "angular_velocity.z"]
 _NAMES += ["linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"]
 
@@ -118,17 +121,20 @@ def _choose(path: Path, topics: dict[str, tuple[str, int]], topic: str | None) -
     )
 
 
-def read_table(path: Path, topic: str | None = None) -> Table:
-    """The Imu messages of one topic of the bag ``path`` as a table (time in ns)."""
+def imu_rows(path: Path, topic: str | None, info: dict[str, Any]) -> Iterator[tuple[Any, ...]]:
+    """``(stamp ns, receive ns, wx, wy, wz, ax, ay, az)`` of each Imu message of one topic.
+
+    In bag order; stamps are ints (header stamp and the bag's receive
+    time). ``info`` gets ``topic``, ``format`` and ``topics`` once the bag
+    is open. Errors are the reader's (topic not found, damaged bag).
+    """
     errors = _errors()
     bag = _bag_path(path)
-    rows: list[tuple[float, ...]] = []
-    received: list[int] = []
-    t0: int | None = None  # stamps are kept relative to the first one, exact in int ns
     try:
         with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
             topics = _topics(reader)
             name = _choose(path, topics, topic)
+            info.update(topic=name, format="rosbag2" if reader.is2 else "rosbag1", topics=topics)
             cons = [c for c in reader.connections if c.topic == name]
             for k, (con, stamp, raw) in enumerate(reader.messages(connections=cons)):
                 try:
@@ -138,30 +144,25 @@ def read_table(path: Path, topic: str | None = None) -> Table:
                         f"{path}: message {k} on {name} does not decode ({e}); the bag is damaged"
                     ) from None
                 s, w, a = m.header.stamp, m.angular_velocity, m.linear_acceleration
-                ns = s.sec * 1_000_000_000 + s.nanosec
-                if t0 is None:
-                    t0 = ns
-                rows.append((ns - t0, w.x, w.y, w.z, a.x, a.y, a.z))
-                received.append(stamp)
-            fmt = "rosbag2" if reader.is2 else "rosbag1"
-    except (MissingDataError, CorruptFileError, ReadError):
+                yield s.sec * 1_000_000_000 + s.nanosec, stamp, w.x, w.y, w.z, a.x, a.y, a.z
+    except ReadError:
         raise
     except errors as e:
         raise CorruptFileError(
             f"{path}: not a readable ROS bag ({type(e).__name__}: {e}); it looks truncated "
             "or damaged"
         ) from None
-    if not rows:
-        raise ReadError(f"{path}: topic {name} holds no message")
-    data = np.array(rows, dtype=np.float64)
-    notes = []
-    if not np.any(data[:, 0]) and t0 == 0:
-        t0 = received[0]
-        data[:, 0] = np.asarray([r - t0 for r in received], dtype=np.float64)
-        notes.append("every header stamp is zero: the bag's receive times are used")
+
+
+def imu_table(
+    path: Path, info: dict[str, Any], data: npt.NDArray[np.float64], t0: int, notes: list[str]
+) -> Table:
+    """The table of the (n, 7) rows ``data`` (stamp ns from ``t0``, then the six axes)."""
+    name = info["topic"]
+    topics = info["topics"]
     return Table(
         path=f"{path}",
-        format=fmt,
+        format=info["format"],
         names=list(_NAMES),
         arrays=[np.ascontiguousarray(data[:, j]) for j in range(7)],
         units={n: ("rad/s" if n.startswith("ang") else "m/s^2") for n in _NAMES[1:]},
@@ -171,8 +172,30 @@ def read_table(path: Path, topic: str | None = None) -> Table:
         where=lambda i: f"message {i} on {name}",
         notes=notes,
         meta={
-            "start_time_s": (t0 or 0) * 1e-9,
+            "start_time_s": t0 * 1e-9,
             "topic": name,
             "topics": {t: {"type": v[0], "messages": v[1]} for t, v in topics.items()},
         },
     )
+
+
+def read_table(path: Path, topic: str | None = None) -> Table:
+    """The Imu messages of one topic of the bag ``path`` as a table (time in ns)."""
+    info: dict[str, Any] = {}
+    rows: list[tuple[float, ...]] = []
+    received: list[int] = []
+    t0: int | None = None  # stamps are kept relative to the first one, exact in int ns
+    for ns, stamp, *axes in imu_rows(path, topic, info):
+        if t0 is None:
+            t0 = ns
+        rows.append((ns - t0, *axes))
+        received.append(stamp)
+    if not rows:
+        raise ReadError(f"{path}: topic {info['topic']} holds no message")
+    data = np.array(rows, dtype=np.float64)
+    notes = []
+    if not np.any(data[:, 0]) and t0 == 0:
+        t0 = received[0]
+        data[:, 0] = np.asarray([r - t0 for r in received], dtype=np.float64)
+        notes.append(ZERO_STAMPS)
+    return imu_table(path, info, data, t0 or 0, notes)
