@@ -17,8 +17,8 @@ ROS1 = get_typestore(Stores.ROS1_NOETIC)
 ROS2 = get_typestore(Stores.ROS2_HUMBLE)
 
 
-def imu_messages(store, n: int, rate: float, t0_ns: int = 1_600_000_000_000_000_000):
-    """n Imu messages: gyro (k, 2k, 3k) * 1e-3 rad/s, accel (0, 0, 9.81 + k * 1e-3) m/s^2."""
+def imu_messages(store, n: int, rate: float, t0_ns: int = 1_600_000_000_000_000_000, gyro=None):
+    """n Imu messages: gyro (k, 2k, 3k) * 1e-3 rad/s (or gyro[k]), accel (0, 0, 9.81 + k / 1e3)."""
     T = store.types
     Imu, Header, Time = (
         T["sensor_msgs/msg/Imu"],
@@ -39,7 +39,11 @@ def imu_messages(store, n: int, rate: float, t0_ns: int = 1_600_000_000_000_000_
             header=hdr,
             orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0),
             orientation_covariance=cov,
-            angular_velocity=V3(x=k * 1e-3, y=2 * k * 1e-3, z=3 * k * 1e-3),
+            angular_velocity=(
+                V3(x=k * 1e-3, y=2 * k * 1e-3, z=3 * k * 1e-3)
+                if gyro is None
+                else V3(x=float(gyro[k, 0]), y=float(gyro[k, 1]), z=float(gyro[k, 2]))
+            ),
             angular_velocity_covariance=cov,
             linear_acceleration=V3(x=0.0, y=0.0, z=9.81 + k * 1e-3),
             linear_acceleration_covariance=cov,
@@ -48,12 +52,14 @@ def imu_messages(store, n: int, rate: float, t0_ns: int = 1_600_000_000_000_000_
     return out
 
 
-def write_ros1(path: Path, topics: dict[str, tuple[int, float]], extra: bool = True) -> Path:
+def write_ros1(
+    path: Path, topics: dict[str, tuple[int, float]], extra: bool = True, gyro=None
+) -> Path:
     """A ROS 1 bag with an Imu topic per entry {topic: (n, rate)} and a String topic."""
     with Writer1(path) as w:
         for topic, (n, rate) in topics.items():
             c = w.add_connection(topic, "sensor_msgs/msg/Imu", typestore=ROS1)
-            for ns, m in imu_messages(ROS1, n, rate):
+            for ns, m in imu_messages(ROS1, n, rate, gyro=gyro):
                 w.write(c, ns, ROS1.serialize_ros1(m, "sensor_msgs/msg/Imu"))
         if extra:
             S = ROS1.types["std_msgs/msg/String"]
@@ -62,11 +68,11 @@ def write_ros1(path: Path, topics: dict[str, tuple[int, float]], extra: bool = T
     return path
 
 
-def write_ros2(path: Path, n: int, rate: float, storage: str = "sqlite3") -> Path:
+def write_ros2(path: Path, n: int, rate: float, storage: str = "sqlite3", gyro=None) -> Path:
     """A ROS 2 bag folder with one Imu topic /imu/data."""
     plugin = StoragePlugin.SQLITE3 if storage == "sqlite3" else StoragePlugin.MCAP
     with Writer2(path, version=9, storage_plugin=plugin) as w:
         c = w.add_connection("/imu/data", "sensor_msgs/msg/Imu", typestore=ROS2)
-        for ns, m in imu_messages(ROS2, n, rate):
+        for ns, m in imu_messages(ROS2, n, rate, gyro=gyro):
             w.write(c, ns, ROS2.serialize_cdr(m, "sensor_msgs/msg/Imu"))
     return path

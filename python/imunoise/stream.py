@@ -128,7 +128,8 @@ def _first_pass(
         for t, c in source.timed():
             scan.add(t, c)
             channels = c.shape[1]
-            acc.scan(c)
+            if scan.finite:  # else refused after the pass, with the count (as in memory)
+                acc.scan(c)
             if observe is not None:
                 observe(c)
     else:

@@ -264,6 +264,11 @@ class TimingScan:
         )
         return float(rate), source, timing
 
+    @property
+    def finite(self) -> bool:
+        """Whether every sample so far was finite."""
+        return self._bad_first is None
+
     def first_nonfinite(self) -> tuple[float, float]:
         """``(value, time)`` of the first non-finite sample (for the uniformity error)."""
         assert self._bad_first is not None
