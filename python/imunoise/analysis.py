@@ -31,7 +31,17 @@ from imunoise.allan import AllanResult, allan
 from imunoise.errors import InputError, InvalidParameterError, ShapeError
 from imunoise.noise import NoiseModel, identify
 
-__all__ = ["Analysis", "ChannelAnalysis", "MotionError", "analyze", "static_check"]
+__all__ = [
+    "Analysis",
+    "ChannelAnalysis",
+    "MotionError",
+    "analyze",
+    "identified",
+    "motion_notes",
+    "refuse_constant",
+    "static_check",
+    "static_check_means",
+]
 
 #: Thresholds of the static check, on 1 s averages: gyro rate [rad/s]
 #: (5 deg/s) and specific-force magnitude change [m/s^2].
@@ -104,7 +114,15 @@ def static_check(
     n = values.shape[0] // win
     if n < 2:
         return []
-    means = values[: n * win].reshape(n, win, -1).mean(axis=1)
+    return static_check_means(values[: n * win].reshape(n, win, -1).mean(axis=1), sensors, names)
+
+
+def static_check_means(
+    means: npt.NDArray[np.float64], sensors: Sequence[str], names: Sequence[str]
+) -> list[str]:
+    """:func:`static_check` from the 1 s averages, ``(windows, channels)`` (a streamed log's)."""
+    if means.shape[0] < 2:
+        return []
     dev = np.abs(means - np.median(means, axis=0))
     limit = np.array([MOTION_GYRO if s == "gyro" else MOTION_ACCEL for s in sensors])
     moving = dev > limit
@@ -121,7 +139,7 @@ def static_check(
             warnings.warn(
                 f"channel {name}: {int(moving[:, j].sum())} short disturbance(s) "
                 f"(first at {np.argmax(moving[:, j]):d} s); they raise the Allan deviation",
-                stacklevel=3,
+                stacklevel=4,
             )
     return out
 
@@ -154,14 +172,23 @@ def _validated(
             f"channel {names[j]}: sample {i} is {v[i, j]}; mend the log first "
             "(--fill interpolate or drop)"
         )
-    spread = v.max(axis=0) - v.min(axis=0)
+    refuse_constant(v.max(axis=0) - v.min(axis=0), v[0], names, unit_list)
+    return v, unit_list
+
+
+def refuse_constant(
+    spread: npt.NDArray[np.float64],
+    first: npt.NDArray[np.float64],
+    names: Sequence[str],
+    units: Sequence[str],
+) -> None:
+    """Refuse a channel whose ``spread`` (max - min) is 0; ``first``: each one's first sample."""
     for j, name in enumerate(names):
         if spread[j] == 0.0:
             raise InputError(
-                f"channel {name} is constant ({v[0, j]:g} {unit_list[j]}): a dead, saturated "
+                f"channel {name} is constant ({first[j]:g} {units[j]}): a dead, saturated "
                 "or coarsely quantized axis has no noise to analyse; leave it out (--columns)"
             )
-    return v, unit_list
 
 
 def analyze(
@@ -216,23 +243,47 @@ def analyze(
 
     """
     v, unit_list = _validated(values, names, sensors, units)
-    notes: list[str] = []
-    reasons = static_check(v, rate, sensors, names)
-    if reasons:
-        if not allow_motion:
-            raise MotionError(
-                "the log does not look static: "
-                + "; ".join(reasons)
-                + ". Allan analysis of sensor noise needs a static log; "
-                "pass --allow-motion to analyse it anyway"
-            )
-        notes.extend(reasons)
+    notes = motion_notes(static_check(v, rate, sensors, names), allow_motion)
     steps = 1 + len(names)
     if on_step:
         on_step(f"Allan deviation of {len(names)} channels", 0, steps)
     means = v.mean(axis=0)
     results = allan(v - means, rate, taus=taus, ci=ci)
     per = results if isinstance(results, tuple) else (results,)
+    channels = identified(
+        per, means, names, sensors, unit_list, method=method, ci=ci, seed=seed, on_step=on_step
+    )
+    return Analysis(
+        rate=float(rate), channels=channels, notes=tuple(notes), input=dict(input_info or {})
+    )
+
+
+def motion_notes(reasons: list[str], allow_motion: bool) -> list[str]:
+    """The notes of a moving log (``reasons`` from :func:`static_check`), or MotionError."""
+    if reasons and not allow_motion:
+        raise MotionError(
+            "the log does not look static: "
+            + "; ".join(reasons)
+            + ". Allan analysis of sensor noise needs a static log; "
+            "pass --allow-motion to analyse it anyway"
+        )
+    return list(reasons)
+
+
+def identified(
+    per: Sequence[AllanResult],
+    means: npt.NDArray[np.float64],
+    names: Sequence[str],
+    sensors: Sequence[str],
+    units: Sequence[str],
+    *,
+    method: str,
+    ci: float,
+    seed: int,
+    on_step: Callable[[str, int, int], None] | None = None,
+) -> dict[str, ChannelAnalysis]:
+    """Each channel's noise model identified from its Allan deviation ``per[j]``."""
+    steps = 1 + len(names)
     channels = {}
     for j, name in enumerate(names):
         if on_step:
@@ -241,11 +292,9 @@ def analyze(
         channels[name] = ChannelAnalysis(
             name=name,
             sensor=sensors[j],
-            unit=unit_list[j],
+            unit=units[j],
             mean=float(means[j]),
             allan=per[j],
             model=model,
         )
-    return Analysis(
-        rate=float(rate), channels=channels, notes=tuple(notes), input=dict(input_info or {})
-    )
+    return channels

@@ -202,28 +202,24 @@ def stream_passes(
     ci: float | None = 0.683,
     noise: int | str | None = None,
     max_memory: float = 512e6,
-    observe: Callable[[npt.NDArray[np.float64]], None] | None = None,
-    check: Callable[[Timing | None], None] | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    observe: Callable[[int, npt.NDArray[np.float64]], None] | None = None,
+    check: Callable[[float, Timing | None], None] | None = None,
 ) -> Streamed:
     """:func:`allan_stream`, with hooks: what an analysis does on the way.
 
-    ``observe(chunk)`` sees each ``(rows, channels)`` chunk of pass 1;
-    ``check(timing)`` runs between the passes (raise to stop before pass
-    2); ``progress(pass, rows)`` is called after each chunk of either pass.
+    ``observe(pass, chunk)`` sees each ``(rows, channels)`` SI chunk of pass
+    1 and 2 once it is taken in; ``check(rate, timing)`` runs between the
+    passes, with the rate and (for a ChunkSource) the log's timing: raise
+    to stop before pass 2.
     """
     alpha = _checked(kind, ci, noise, rate)
 
-    def seen(c: npt.NDArray[np.float64]) -> None:
-        if observe is not None:
-            observe(c)
-        if progress is not None:
-            progress(1, c.shape[0])
-
-    acc, channels, found, timing = _first_pass(source, rate, seen)
+    acc, channels, found, timing = _first_pass(
+        source, rate, None if observe is None else lambda c: observe(1, c)
+    )
     r = _check_rate(found)
     if check is not None:
-        check(timing)
+        check(r, timing)
     n = acc.samples()
     if n < 2:
         raise TooShortError(f"{n} samples are too few for any Allan variance")
@@ -234,8 +230,8 @@ def stream_passes(
     for c in _chunks(source):
         acc.sweep(np.ascontiguousarray(c))
         total += c.shape[0]
-        if progress is not None:
-            progress(2, c.shape[0])
+        if observe is not None:
+            observe(2, c)
     if total != n:
         raise InvalidParameterError(
             f"the source gave {total} samples the second time and {n} the first; "

@@ -14,19 +14,22 @@ import argparse
 import contextlib
 import math
 import sys
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from imunoise.analysis import Analysis
 from imunoise.cli.reader_options import add_reader_options, read_log
-from imunoise.errors import InvalidParameterError
+from imunoise.errors import GuessWarning, InvalidParameterError
 from imunoise.file_analysis import AnalyzeOptions, LogData, analyze_data, log_data
 from imunoise.report.analysis_report import print_tables, write_report
 from imunoise.report.files import write_json, write_text
 from imunoise.report.kalibr import kalibr_yaml
 from imunoise.simulate import study_gyro
+from imunoise.stream_analysis import MODES, THRESHOLD, analyze_streamed, use_streaming
 
 __all__ = ["add_analysis_options", "add_parser", "run"]
 
@@ -57,6 +60,21 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("--out", type=Path, help="write the report (HTML, Markdown, plots) here")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated gyro and bootstrap")
+    p.add_argument(
+        "--stream",
+        choices=MODES,
+        default="auto",
+        help="read the log in chunks, in two passes and bounded memory: auto (default) when "
+        "its samples would take more than --stream-threshold bytes as float64, always, or "
+        "never (the result is the same; text, .npy, MAT, Parquet, bags and ULogs stream)",
+    )
+    p.add_argument(
+        "--stream-threshold",
+        type=float,
+        default=THRESHOLD,
+        metavar="BYTES",
+        help=f"float64 bytes of samples past which --stream auto streams (default {THRESHOLD:g})",
+    )
     p.set_defaults(run=run)
 
 
@@ -110,18 +128,82 @@ def _progress(samples: int) -> Iterator[Callable[[str, int, int], None] | None]:
         yield step
 
 
+@contextlib.contextmanager
+def _stream_progress(size: int, rows: int | None) -> Iterator[Callable[[int, int], None] | None]:
+    """A rich bar of both passes on stderr (bytes read, estimated from rows; samples), at a tty."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from rich.progress import (  # noqa: PLC0415
+        BarColumn,
+        DownloadColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        DownloadColumn(),
+        TextColumn("{task.fields[samples]:,} samples"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, transient=True) as bar:
+        task = bar.add_task("pass 1/2: reading", total=2 * size if rows else None, samples=0)
+        state = {"rows": rows or 0, "seen": 0, "pass": 1}
+
+        def step(which: int, n: int) -> None:
+            if which != state["pass"]:  # pass 1 done: the row count is known now
+                state.update({"rows": state["seen"], "seen": 0, "pass": which})
+                bar.update(task, description="pass 2/2: Allan sweep", total=2 * size)
+            state["seen"] += n
+            done = state["seen"] / state["rows"] if state["rows"] else 0.0
+            bar.update(
+                task,
+                completed=size * (which - 1 + min(done, 1.0)),
+                samples=state["seen"] + (state["rows"] if which == 2 else 0),
+            )
+
+        yield step
+
+
+def _streamed(args: argparse.Namespace, options: AnalyzeOptions) -> tuple[Analysis, str | None]:
+    """The analysis of ``args.file`` read in chunks, guesses printed as ``warning:`` lines."""
+    from imunoise.io.chunks import chunk_source  # noqa: PLC0415
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        probe = chunk_source(args.file, **options.read_kwargs())
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+    with (
+        _stream_progress(probe.size, probe.rows) as step,
+        warnings.catch_warnings(),
+    ):
+        warnings.simplefilter("ignore", GuessWarning)  # printed above
+        result = analyze_streamed(args.file, options, source=probe, progress=step)
+    print(f"read in chunks (two passes): {args.file}", file=sys.stderr)
+    return result
+
+
 def run(args: argparse.Namespace) -> int:
     """Analyse, print the table, write what was asked for."""
     options = AnalyzeOptions.from_args(args)
-    data = _load(args)
     if not (math.isfinite(args.kalibr_inflate) and args.kalibr_inflate > 0):
         raise InvalidParameterError(f"--kalibr-inflate {args.kalibr_inflate}: must be > 0")
-    result = analyze_data(data, options)
+    if args.file is not None and use_streaming(
+        args.file, options, args.stream, args.stream_threshold
+    ):
+        result, topic = _streamed(args, options)
+    else:
+        data = _load(args)
+        result, topic = analyze_data(data, options), data.topic
     # Build every output before writing any, so an error writes nothing.
     yaml = None
     if args.kalibr:
         yaml = kalibr_yaml(
-            result, axis=args.kalibr_axis, inflate=args.kalibr_inflate, rostopic=data.topic
+            result, axis=args.kalibr_axis, inflate=args.kalibr_inflate, rostopic=topic
         )
     print_tables(result, file=sys.stdout)
     if args.json:

@@ -79,6 +79,7 @@ from imunoise.io._common import (
 from imunoise.units import parse_unit
 
 if TYPE_CHECKING:
+    import os
     from collections.abc import Callable, Generator, Iterator, Mapping, Sequence
 
     from imunoise.recording import Channel
@@ -559,7 +560,7 @@ def _plan(p: Path, fmt: str, topic: str | None, rows: int) -> _Plan:
 
 
 def chunk_source(
-    path: str | Path,
+    path: str | os.PathLike[str],
     *,
     format: str | None = None,  # noqa: A002  (read()'s word)
     topic: str | None = None,
@@ -681,7 +682,7 @@ def _size(p: Path) -> int:
     return p.stat().st_size
 
 
-def float64_bytes(path: str | Path, format: str | None = None) -> int:  # noqa: A002
+def float64_bytes(path: str | os.PathLike[str], format: str | None = None) -> int:  # noqa: A002
     """About the bytes the samples of ``path`` take as float64 in memory, cheaply.
 
     Exact for ``.npy`` (rows x columns x 8, from the header) and Parquet
