@@ -9,7 +9,7 @@ import pytest
 
 import imunoise
 from imunoise import InvalidParameterError, NonFiniteError
-from imunoise.stream import npy_source
+from imunoise.stream import STREAM_KINDS, npy_source
 
 
 def _source(y: np.ndarray, rows: int):
@@ -25,7 +25,7 @@ def log() -> np.ndarray:
     return g + np.array([300.0, -2.0, 0.0])
 
 
-@pytest.mark.parametrize("kind", ["overlapping", "standard", "hadamard", "overlapping_hadamard"])
+@pytest.mark.parametrize("kind", STREAM_KINDS)
 @pytest.mark.parametrize("rows", [999, 16384, 65536])
 def test_equals_in_memory(log: np.ndarray, kind: str, rows: int) -> None:
     got = imunoise.allan_stream(_source(log, rows), 100.0, kind=kind, taus="octave")
@@ -64,8 +64,8 @@ def test_bad_input(log: np.ndarray) -> None:
     y[123_456] = np.nan
     with pytest.raises(NonFiniteError, match="channel 0: sample 123456 is NaN"):
         imunoise.allan_stream(_source(y[:, None], 10_000), 100.0)
-    with pytest.raises(InvalidParameterError, match="not streamed"):
-        imunoise.allan_stream(_source(log, 10_000), 100.0, kind="modified")
+    with pytest.raises(InvalidParameterError, match="the total variance is not streamed"):
+        imunoise.allan_stream(_source(log, 10_000), 100.0, kind="total")
     flip = [0]
 
     def changing():
@@ -74,3 +74,20 @@ def test_bad_input(log: np.ndarray) -> None:
 
     with pytest.raises(InvalidParameterError, match="same log"):
         imunoise.allan_stream(changing, 100.0)
+
+
+def test_modified_and_time_all_taus_and_their_window(log: np.ndarray) -> None:
+    # Every tau (the sliding window refreshed every 4 m terms, at many m),
+    # and the window: 3 m + 1 phase values, so m = 1000 fits in 8 x 3001 B.
+    y = np.ascontiguousarray(log[:6000, 0])
+    for kind in ("modified", "time"):
+        got = imunoise.allan_stream(_source(y, 777), 100.0, kind=kind, taus="all", ci=None)
+        want = imunoise.allan(y, 100.0, kind=kind, taus="all", ci=None)
+        assert isinstance(got, imunoise.AllanResult)
+        np.testing.assert_array_equal(got.m, want.m)
+        np.testing.assert_allclose(got.avar, want.avar, rtol=1e-12, atol=0)
+    with pytest.warns(UserWarning, match="dropped: their window of 3 x tau"):
+        r = imunoise.allan_stream(
+            _source(y, 500), 100.0, kind="modified", taus="all", max_memory=8 * 3001, ci=None
+        )
+    assert r.m.max() == 1000

@@ -12,9 +12,11 @@ the in-memory one to about 1e-13 relative (only the order of the final
 additions differs), intervals included.
 
 The window needed grows with the longest tau: ``2 m`` values for the Allan
-kinds, ``3 m`` for the Hadamard kinds. Taus whose window would pass
-``max_memory`` are dropped with a warning that says how much they need.
-Streamed kinds: overlapping, standard, hadamard, overlapping_hadamard.
+kinds, ``3 m`` for the Hadamard kinds and the modified (and time)
+variance, whose sliding sum of ``m`` second differences spans ``3 m``.
+Taus whose window would pass ``max_memory`` are dropped with a warning
+that says how much they need. Streamed kinds: :data:`STREAM_KINDS`
+(all but the total variance, whose reflected ends need the whole record).
 
 >>> import numpy as np, imunoise
 >>> y = imunoise.simulate(600.0, 100.0, arw=1e-3, seed=2)
@@ -52,7 +54,14 @@ from imunoise.recording import Timing, uniform_error
 
 __all__ = ["STREAM_KINDS", "Streamed", "allan_stream", "npy_source", "stream_passes"]
 
-STREAM_KINDS = ("overlapping", "standard", "hadamard", "overlapping_hadamard")
+STREAM_KINDS = (
+    "overlapping",
+    "standard",
+    "hadamard",
+    "overlapping_hadamard",
+    "modified",
+    "time",
+)
 
 Source = Callable[[], Iterable[npt.ArrayLike]]
 
@@ -175,7 +184,7 @@ def _fitting(
     factors: list[int], kind: str, max_memory: float, channels: int, r: float
 ) -> tuple[list[int], int]:
     """(the factors whose window fits in ``max_memory``, the window), warning of those dropped."""
-    d = 3 if "hadamard" in kind else 2
+    d = 2 if kind in ("overlapping", "standard") else 3
     window = int(max_memory // (8 * max(channels, 1)))
     fits = [m for m in factors if d * m + 1 <= window]
     if len(fits) < len(factors):

@@ -17,7 +17,7 @@ use super::Kind;
 const LANES: usize = 8;
 /// Elements summed in lanes before the block total is added, compensated,
 /// to the grand total: keeps the rounding error of 1e8-term sums near 1 ulp.
-const BLOCK: usize = 1 << 12;
+pub(crate) const BLOCK: usize = 1 << 12;
 
 /// `sum_i (c_i - 2 b_i + a_i)^2` over equal-length slices, on the widest
 /// vector unit the processor has (see [`super::simd`]).

@@ -12,13 +12,17 @@
 //! in-memory one but for the order of the final additions (1e-13
 //! relative).
 //!
-//! Kinds: `overlapping`, `standard`, `hadamard`, `overlapping_hadamard`
-//! (the modified and total variances need the whole record at once: their
-//! sliding window and reflected ends are not streamed here). The noise
-//! type of each tau is identified on the way, from the phase at multiples
-//! of `m`, with shifted running sums.
+//! Kinds: `overlapping`, `standard`, `hadamard`, `overlapping_hadamard`,
+//! and `modified` and `time`: their sum over a sliding window of `m`
+//! second differences needs `3 m` phase values, and is computed as in
+//! memory (the window slid by one third difference, recomputed from its
+//! definition every `4 m` terms, the squares summed in blocks), so it
+//! equals the in-memory result to the last bit but for the final
+//! additions. The total variance (reflected ends) is not streamed. The
+//! noise type of each tau is identified on the way, from the phase at
+//! multiples of `m`, with shifted running sums.
 
-use super::kernels::normaliser;
+use super::kernels::{normaliser, BLOCK as TERMS_BLOCK};
 use super::phase::{lane_sum, BLOCK};
 use super::{edf_for, noise_id, Kind, Point};
 use crate::sum::Neumaier;
@@ -217,6 +221,27 @@ impl NoiseStream {
     }
 }
 
+/// The modified variance's running state at one factor (see [`Sweep::run_modified`]).
+#[derive(Debug, Clone, Default)]
+struct Sliding {
+    /// The window sum of `m` second differences at the current term.
+    window: Neumaier,
+    /// Squares of the current block of terms.
+    block: f64,
+    /// Blocks summed so far.
+    total: Neumaier,
+    /// The next term to take.
+    next: usize,
+}
+
+/// Phase values a kind's terms span, in units of `m` (plus one).
+fn span(kind: Kind) -> usize {
+    match kind {
+        Kind::Modified | Kind::Time => 3,
+        _ => kind.difference_order() as usize,
+    }
+}
+
 /// Pass 2: the phase rebuilt and swept through a bounded window.
 #[derive(Debug, Clone)]
 pub struct Sweep {
@@ -228,6 +253,7 @@ pub struct Sweep {
     sums: Vec<Neumaier>,
     noise: Vec<NoiseStream>,
     next_noise: Vec<usize>,
+    sliding: Vec<Sliding>,
     /// Ring of the last `capacity` phase values: global index g at g % capacity.
     ring: Vec<f64>,
     capacity: usize,
@@ -248,15 +274,13 @@ impl Sweep {
     /// log's length are dropped); `max_window` bounds the phase values
     /// kept, and a factor needing more is an error that says so.
     pub fn new(phase: Phase, kind: Kind, ms: &[usize], max_window: usize) -> Result<Sweep, Error> {
-        if !matches!(
-            kind,
-            Kind::Overlapping | Kind::Standard | Kind::Hadamard | Kind::OverlappingHadamard
-        ) {
-            return Err(Error::InvalidParameter(format!(
-                "the {} variance is not streamed (it needs the whole record); \
-                 use overlapping, standard, hadamard or overlapping_hadamard",
-                kind.name()
-            )));
+        if kind == Kind::Total {
+            return Err(Error::InvalidParameter(
+                "the total variance is not streamed (its reflected ends need the whole \
+                 record); use overlapping, standard, hadamard, overlapping_hadamard, modified \
+                 or time"
+                    .into(),
+            ));
         }
         let n_phase = phase.n + 1;
         let mut ms: Vec<usize> = ms
@@ -273,8 +297,7 @@ impl Sweep {
                 what: format!("the {} variance at the shortest tau asked for", kind.name()),
             });
         }
-        let d = kind.difference_order() as usize;
-        let keep = d * ms[ms.len() - 1] + 1;
+        let keep = span(kind) * ms[ms.len() - 1] + 1;
         if keep > max_window {
             return Err(Error::InvalidParameter(format!(
                 "averaging factor {} needs a window of {keep} phase values, beyond the {} \
@@ -297,6 +320,7 @@ impl Sweep {
             sums: vec![Neumaier::default(); count],
             noise: vec![NoiseStream::default(); count],
             next_noise: vec![0; count],
+            sliding: vec![Sliding::default(); count],
             ring: vec![0.0; (keep + RUN).min(n_phase)],
             capacity: (keep + RUN).min(n_phase),
             end: 1, // x_0 = 0 is already in place
@@ -370,10 +394,12 @@ impl Sweep {
         let end = self.end;
         let d = self.kind.difference_order() as usize;
         let overlapping = matches!(self.kind, Kind::Overlapping | Kind::OverlappingHadamard);
-        for (j, &m) in self.ms.iter().enumerate() {
+        for (j, &m) in self.ms.clone().iter().enumerate() {
             let ready = end.saturating_sub(d * m);
             let offsets: Vec<usize> = (0..=d).map(|k| k * m).collect();
-            if overlapping {
+            if matches!(self.kind, Kind::Modified | Kind::Time) {
+                self.run_modified(j, m, end);
+            } else if overlapping {
                 let hi = ready.min(self.terms[j]);
                 let lo = self.next[j];
                 let mut total = Neumaier::default();
@@ -410,6 +436,55 @@ impl Sweep {
         self.ran = end;
     }
 
+    /// The modified variance's terms at factor `m` (index `j`) whose phase
+    /// values are all written (before `end`): term `t` is the square of
+    /// `w_t = sum_{i=t}^{t+m-1} (x_{i+2m} - 2 x_{i+m} + x_i)`, with
+    /// `w_t = w_{t-1} + (x_{t-1+3m} - 3 x_{t-1+2m} + 3 x_{t-1+m} - x_{t-1})`
+    /// but for `t` a multiple of `4 m`, where it is summed afresh: the
+    /// operations of the in-memory kernel, in its order.
+    fn run_modified(&mut self, j: usize, m: usize, end: usize) {
+        let ready = (end + 1).saturating_sub(3 * m).min(self.terms[j]);
+        let mut st = std::mem::take(&mut self.sliding[j]);
+        let c = self.capacity;
+        let ring = &self.ring;
+        let afresh = |t: usize| {
+            let mut w = Neumaier::default();
+            for i in t..t + m {
+                w.add(ring[(i + 2 * m) % c] - 2.0 * ring[(i + m) % c] + ring[i % c]);
+            }
+            w
+        };
+        let refresh = 4 * m;
+        let take = |st: &mut Sliding, t: usize, slide: Option<f64>| {
+            match slide {
+                Some(v) if t % refresh != 0 => st.window.add(v),
+                _ => st.window = afresh(t),
+            }
+            let w = st.window.value();
+            st.block += w * w;
+            if t % TERMS_BLOCK == TERMS_BLOCK - 1 {
+                st.total.add(st.block);
+                st.block = 0.0;
+            }
+            st.next = t + 1;
+        };
+        if st.next == 0 && ready > 0 {
+            take(&mut st, 0, None);
+        }
+        // Terms t >= 1 slide by the third difference at k = t - 1.
+        let lo = st.next.saturating_sub(1);
+        let hi = ready.saturating_sub(1).max(lo);
+        self.pieces(lo, hi, &[0, m, 2 * m, 3 * m], &mut |sl| {
+            let (x0, x1, x2, x3) = (sl[0], sl[1], sl[2], sl[3]);
+            for q in 0..x0.len() {
+                let v = x3[q] - 3.0 * x2[q] + 3.0 * x1[q] - x0[q];
+                let t = st.next;
+                take(&mut st, t, Some(v));
+            }
+        });
+        self.sliding[j] = st;
+    }
+
     /// The variance at every factor; `noise` fixes the EDF's noise type, or
     /// identifies it (None); `edf` whether to compute the EDF at all.
     pub fn finish(mut self, rate: f64, noise: Option<i32>, edf: bool) -> Result<Vec<Point>, Error> {
@@ -423,6 +498,12 @@ impl Sweep {
                 self.seen, self.phase.n
             )));
         }
+        if matches!(self.kind, Kind::Modified | Kind::Time) {
+            for (sum, st) in self.sums.iter_mut().zip(&self.sliding) {
+                *sum = st.total;
+                sum.add(st.block);
+            }
+        }
         let n_phase = self.phase.n + 1;
         let tau0 = 1.0 / rate;
         let d = self.kind.difference_order() as i32;
@@ -433,7 +514,11 @@ impl Sweep {
             .enumerate()
             .map(|(j, &m)| {
                 let n = self.terms[j];
-                let var = self.sums[j].value() / n as f64 / normaliser(self.kind, m);
+                let mut var = self.sums[j].value() / n as f64 / normaliser(self.kind, m);
+                if self.kind == Kind::Time {
+                    let tau = m as f64 * tau0;
+                    var *= tau * tau / 3.0;
+                }
                 let alpha = edf.then(|| {
                     let a = noise.or_else(|| self.noise[j].alpha()).unwrap_or(last);
                     last = a;
@@ -494,6 +579,8 @@ mod tests {
             Kind::Standard,
             Kind::Hadamard,
             Kind::OverlappingHadamard,
+            Kind::Modified,
+            Kind::Time,
         ] {
             let opts = Options {
                 kind,
@@ -527,7 +614,12 @@ mod tests {
         // wrap around it several times.
         let y = series(2 * RUN + 77_777);
         let ms = [1, 2, 7, 1000, 4096, 30_000];
-        for kind in [Kind::Overlapping, Kind::Standard, Kind::OverlappingHadamard] {
+        for kind in [
+            Kind::Overlapping,
+            Kind::Standard,
+            Kind::OverlappingHadamard,
+            Kind::Modified,
+        ] {
             let opts = Options {
                 kind,
                 input: Input::Rate,
@@ -552,7 +644,10 @@ mod tests {
         scan.push(&y).unwrap();
         let phase = scan.finish();
         assert!(Sweep::new(phase.clone(), Kind::Overlapping, &[1, 1000], 100).is_err());
-        assert!(Sweep::new(phase.clone(), Kind::Modified, &[1], usize::MAX).is_err());
+        assert!(Sweep::new(phase.clone(), Kind::Total, &[1], usize::MAX).is_err());
+        // The modified variance spans 3 m + 1 phase values.
+        assert!(Sweep::new(phase.clone(), Kind::Modified, &[100], 300).is_err());
+        assert!(Sweep::new(phase.clone(), Kind::Modified, &[100], 301).is_ok());
         let sweep = Sweep::new(phase, Kind::Overlapping, &[1, 2, 4], usize::MAX).unwrap();
         assert!(sweep.ring.len() <= 9 + RUN);
     }
