@@ -64,8 +64,8 @@ def test_bad_input(log: np.ndarray) -> None:
     y[123_456] = np.nan
     with pytest.raises(NonFiniteError, match="channel 0: sample 123456 is NaN"):
         imunoise.allan_stream(_source(y[:, None], 10_000), 100.0)
-    with pytest.raises(InvalidParameterError, match="the total variance is not streamed"):
-        imunoise.allan_stream(_source(log, 10_000), 100.0, kind="total")
+    with pytest.raises(InvalidParameterError, match="unknown"):
+        imunoise.allan_stream(_source(log, 10_000), 100.0, kind="totally")
     flip = [0]
 
     def changing():
@@ -76,11 +76,11 @@ def test_bad_input(log: np.ndarray) -> None:
         imunoise.allan_stream(changing, 100.0)
 
 
-def test_modified_and_time_all_taus_and_their_window(log: np.ndarray) -> None:
+def test_modified_time_and_total_at_all_taus_and_their_window(log: np.ndarray) -> None:
     # Every tau (the sliding window refreshed every 4 m terms, at many m),
     # and the window: 3 m + 1 phase values, so m = 1000 fits in 8 x 3001 B.
     y = np.ascontiguousarray(log[:6000, 0])
-    for kind in ("modified", "time"):
+    for kind in ("modified", "time", "total"):
         got = imunoise.allan_stream(_source(y, 777), 100.0, kind=kind, taus="all", ci=None)
         want = imunoise.allan(y, 100.0, kind=kind, taus="all", ci=None)
         assert isinstance(got, imunoise.AllanResult)
@@ -89,5 +89,10 @@ def test_modified_and_time_all_taus_and_their_window(log: np.ndarray) -> None:
     with pytest.warns(UserWarning, match="dropped: their window of 3 x tau"):
         r = imunoise.allan_stream(
             _source(y, 500), 100.0, kind="modified", taus="all", max_memory=8 * 3001, ci=None
+        )
+    assert r.m.max() == 1000
+    with pytest.warns(UserWarning, match="dropped: their window of 4 x tau"):
+        r = imunoise.allan_stream(
+            _source(y, 500), 100.0, kind="total", taus="all", max_memory=8 * 4001, ci=None
         )
     assert r.m.max() == 1000

@@ -13,10 +13,11 @@ additions differs), intervals included.
 
 The window needed grows with the longest tau: ``2 m`` values for the Allan
 kinds, ``3 m`` for the Hadamard kinds and the modified (and time)
-variance, whose sliding sum of ``m`` second differences spans ``3 m``.
-Taus whose window would pass ``max_memory`` are dropped with a warning
-that says how much they need. Streamed kinds: :data:`STREAM_KINDS`
-(all but the total variance, whose reflected ends need the whole record).
+variance, whose sliding sum of ``m`` second differences spans ``3 m``;
+``4 m`` for the total variance (``2 m`` for the window, and the first
+``2 m`` phase values kept for its reflected left end). Taus whose window
+would pass ``max_memory`` are dropped with a warning that says how much
+they need. Every kind is streamed (:data:`STREAM_KINDS`).
 
 >>> import numpy as np, imunoise
 >>> y = imunoise.simulate(600.0, 100.0, arw=1e-3, seed=2)
@@ -40,6 +41,7 @@ import numpy.typing as npt
 
 from imunoise import _core
 from imunoise.allan import (
+    KINDS,
     AllanResult,
     _check_names,
     _check_rate,
@@ -54,14 +56,8 @@ from imunoise.recording import Timing, uniform_error
 
 __all__ = ["STREAM_KINDS", "Streamed", "allan_stream", "npy_source", "stream_passes"]
 
-STREAM_KINDS = (
-    "overlapping",
-    "standard",
-    "hadamard",
-    "overlapping_hadamard",
-    "modified",
-    "time",
-)
+STREAM_KINDS = KINDS
+"""The kinds streamed: all of :data:`imunoise.allan.KINDS`."""
 
 Source = Callable[[], Iterable[npt.ArrayLike]]
 
@@ -100,7 +96,7 @@ def allan_stream(
         Sample rate, Hz; for a ChunkSource, default: the log's (given,
         stated, or from its timestamps in pass 1).
     kind, taus, ci, noise
-        As for :func:`imunoise.allan` (kinds limited to :data:`STREAM_KINDS`).
+        As for :func:`imunoise.allan` (every kind).
     max_memory : float
         Bytes the phase window may take, all channels together (default 512 MB).
 
@@ -170,11 +166,6 @@ def _checked(
 ) -> int | None:
     """The noise exponent chosen, once the options are checked."""
     _check_names(kind, "rate", ci)
-    if kind not in STREAM_KINDS:
-        raise InvalidParameterError(
-            f"the {kind} variance is not streamed (it needs the whole record); "
-            f"choose one of {', '.join(STREAM_KINDS)} or use imunoise.allan"
-        )
     if rate is not None:
         _check_rate(rate)
     return _noise_alpha(noise)
@@ -184,7 +175,7 @@ def _fitting(
     factors: list[int], kind: str, max_memory: float, channels: int, r: float
 ) -> tuple[list[int], int]:
     """(the factors whose window fits in ``max_memory``, the window), warning of those dropped."""
-    d = 2 if kind in ("overlapping", "standard") else 3
+    d = {"overlapping": 2, "standard": 2, "total": 4}.get(kind, 3)
     window = int(max_memory // (8 * max(channels, 1)))
     fits = [m for m in factors if d * m + 1 <= window]
     if len(fits) < len(factors):

@@ -206,27 +206,32 @@ fn total(x: &[f64], m: usize) -> f64 {
 /// The total variance's mean square given the sum over the middle points
 /// `i = m .. N-1-m` (which need no reflection): adds the reflected edges.
 fn total_with_middle(x: &[f64], m: usize, middle: f64) -> f64 {
-    let n_phase = x.len();
+    total_edges(x.len(), m, middle, |i| x[i])
+}
+
+/// [`total_with_middle`] of a phase series of `n_phase` points read through
+/// `x(i)`, which is asked only for the first and the last `2 m` points.
+pub(crate) fn total_edges(n_phase: usize, m: usize, middle: f64, x: impl Fn(usize) -> f64) -> f64 {
     let last = n_phase - 1;
     let at = |k: isize| -> f64 {
         if k < 0 {
-            2.0 * x[0] - x[k.unsigned_abs()]
+            2.0 * x(0) - x(k.unsigned_abs())
         } else if k as usize > last {
-            2.0 * x[last] - x[2 * last - k as usize]
+            2.0 * x(last) - x(2 * last - k as usize)
         } else {
-            x[k as usize]
+            x(k as usize)
         }
     };
     let mut s = Neumaier::default();
     // Left edge: i = 1 .. m-1 reach below 0.
     for i in 1..m {
-        let d = at(i as isize - m as isize) - 2.0 * x[i] + x[i + m];
+        let d = at(i as isize - m as isize) - 2.0 * x(i) + x(i + m);
         s.add(d * d);
     }
     s.add(middle);
     // Right edge: i = N-m .. N-2 reach beyond N-1.
     for i in (n_phase - m)..last {
-        let d = x[i - m] - 2.0 * x[i] + at((i + m) as isize);
+        let d = x(i - m) - 2.0 * x(i) + at((i + m) as isize);
         s.add(d * d);
     }
     s.value() / (n_phase - 2) as f64

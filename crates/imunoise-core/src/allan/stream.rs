@@ -18,11 +18,13 @@
 //! memory (the window slid by one third difference, recomputed from its
 //! definition every `4 m` terms, the squares summed in blocks), so it
 //! equals the in-memory result to the last bit but for the final
-//! additions. The total variance (reflected ends) is not streamed. The
+//! additions. The total variance is the overlapping sum over the middle
+//! points plus the reflected ends, from the first `2 m_max + 1` phase
+//! values (kept) and the last (still in the window at the end). The
 //! noise type of each tau is identified on the way, from the phase at
 //! multiples of `m`, with shifted running sums.
 
-use super::kernels::{normaliser, BLOCK as TERMS_BLOCK};
+use super::kernels::{normaliser, total_edges, BLOCK as TERMS_BLOCK};
 use super::phase::{lane_sum, BLOCK};
 use super::{edf_for, noise_id, Kind, Point};
 use crate::sum::Neumaier;
@@ -254,6 +256,9 @@ pub struct Sweep {
     noise: Vec<NoiseStream>,
     next_noise: Vec<usize>,
     sliding: Vec<Sliding>,
+    /// The first phase values (the total variance's left reflection), up to `head_len`.
+    head: Vec<f64>,
+    head_len: usize,
     /// Ring of the last `capacity` phase values: global index g at g % capacity.
     ring: Vec<f64>,
     capacity: usize,
@@ -274,14 +279,6 @@ impl Sweep {
     /// log's length are dropped); `max_window` bounds the phase values
     /// kept, and a factor needing more is an error that says so.
     pub fn new(phase: Phase, kind: Kind, ms: &[usize], max_window: usize) -> Result<Sweep, Error> {
-        if kind == Kind::Total {
-            return Err(Error::InvalidParameter(
-                "the total variance is not streamed (its reflected ends need the whole \
-                 record); use overlapping, standard, hadamard, overlapping_hadamard, modified \
-                 or time"
-                    .into(),
-            ));
-        }
         let n_phase = phase.n + 1;
         let mut ms: Vec<usize> = ms
             .iter()
@@ -321,6 +318,12 @@ impl Sweep {
             noise: vec![NoiseStream::default(); count],
             next_noise: vec![0; count],
             sliding: vec![Sliding::default(); count],
+            head: vec![0.0],
+            head_len: if kind == Kind::Total {
+                keep.min(n_phase)
+            } else {
+                1
+            },
             ring: vec![0.0; (keep + RUN).min(n_phase)],
             capacity: (keep + RUN).min(n_phase),
             end: 1, // x_0 = 0 is already in place
@@ -355,6 +358,9 @@ impl Sweep {
         for v in &self.pending {
             local += v - mean;
             self.ring[self.end % self.capacity] = base + local;
+            if self.head.len() < self.head_len {
+                self.head.push(base + local);
+            }
             self.end += 1;
         }
         self.seen += self.pending.len();
@@ -393,14 +399,24 @@ impl Sweep {
     fn run(&mut self) {
         let end = self.end;
         let d = self.kind.difference_order() as usize;
-        let overlapping = matches!(self.kind, Kind::Overlapping | Kind::OverlappingHadamard);
+        let overlapping = matches!(
+            self.kind,
+            Kind::Overlapping | Kind::OverlappingHadamard | Kind::Total
+        );
+        let n_phase = self.phase.n + 1;
         for (j, &m) in self.ms.clone().iter().enumerate() {
             let ready = end.saturating_sub(d * m);
             let offsets: Vec<usize> = (0..=d).map(|k| k * m).collect();
             if matches!(self.kind, Kind::Modified | Kind::Time) {
                 self.run_modified(j, m, end);
             } else if overlapping {
-                let hi = ready.min(self.terms[j]);
+                // The total variance's middle points need no reflection.
+                let terms = if self.kind == Kind::Total {
+                    n_phase - 2 * m
+                } else {
+                    self.terms[j]
+                };
+                let hi = ready.min(terms);
                 let lo = self.next[j];
                 let mut total = Neumaier::default();
                 self.pieces(lo, hi.max(lo), &offsets, &mut |sl| {
@@ -514,7 +530,14 @@ impl Sweep {
             .enumerate()
             .map(|(j, &m)| {
                 let n = self.terms[j];
-                let mut var = self.sums[j].value() / n as f64 / normaliser(self.kind, m);
+                let mean_square = if self.kind == Kind::Total {
+                    let (head, ring, c) = (&self.head, &self.ring, self.capacity);
+                    let x = |i: usize| if i < head.len() { head[i] } else { ring[i % c] };
+                    total_edges(n_phase, m, self.sums[j].value(), x)
+                } else {
+                    self.sums[j].value() / n as f64
+                };
+                let mut var = mean_square / normaliser(self.kind, m);
                 if self.kind == Kind::Time {
                     let tau = m as f64 * tau0;
                     var *= tau * tau / 3.0;
@@ -581,6 +604,7 @@ mod tests {
             Kind::OverlappingHadamard,
             Kind::Modified,
             Kind::Time,
+            Kind::Total,
         ] {
             let opts = Options {
                 kind,
@@ -619,6 +643,7 @@ mod tests {
             Kind::Standard,
             Kind::OverlappingHadamard,
             Kind::Modified,
+            Kind::Total,
         ] {
             let opts = Options {
                 kind,
@@ -644,7 +669,6 @@ mod tests {
         scan.push(&y).unwrap();
         let phase = scan.finish();
         assert!(Sweep::new(phase.clone(), Kind::Overlapping, &[1, 1000], 100).is_err());
-        assert!(Sweep::new(phase.clone(), Kind::Total, &[1], usize::MAX).is_err());
         // The modified variance spans 3 m + 1 phase values.
         assert!(Sweep::new(phase.clone(), Kind::Modified, &[100], 300).is_err());
         assert!(Sweep::new(phase.clone(), Kind::Modified, &[100], 301).is_ok());
