@@ -70,6 +70,9 @@ def test_python_tour_runs() -> None:
         "imunoise.paper",
         "imunoise.report.compare_plots",
         "imunoise.cli.denoise_cmd",
+        "imunoise.io.chunks",
+        "imunoise.io.stream_timing",
+        "imunoise.stream_analysis",
     ],
 )
 def test_docstring_examples(name: str) -> None:

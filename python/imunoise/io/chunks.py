@@ -28,9 +28,13 @@ text        pyarrow's streaming CSV reader (:func:`pyarrow.csv.open_csv`),
 npy         plain reads of ``rows`` rows (C or Fortran order)
 parquet     :meth:`pyarrow.parquet.ParquetFile.iter_batches`, only the
             columns picked
-rosbag1/2   rosbags, message by message, batched ``rows`` messages a chunk
-ulog        pyulog parses the whole file: the topic's arrays are loaded and
-            handed out in slices (memory holds the topic, not a copy of it)
+rosbag1/2   rosbags, message by message, batched ``rows`` (at most
+            :data:`BAG_ROWS`) messages a chunk; the head is the first
+            :data:`BAG_HEAD` messages (header stamps all zero there: the
+            receive times are used, where read() looks at every stamp)
+ulog        pyulog parses the whole file: the topic's fields are loaded (as
+            float64, as :func:`imunoise.read` has them) and handed out in
+            slices
 mat         v7.3 (HDF5): h5py dataset slices; v4-v7 files are loaded whole
             by scipy and handed out in slices
 ==========  ===============================================================
@@ -84,7 +88,16 @@ if TYPE_CHECKING:
 
     from imunoise.recording import Channel
 
-__all__ = ["HEAD", "ROWS", "STREAMED", "ChunkSource", "chunk_source"]
+__all__ = [
+    "BAG_HEAD",
+    "BAG_ROWS",
+    "HEAD",
+    "ROWS",
+    "STREAMED",
+    "ChunkSource",
+    "chunk_source",
+    "float64_bytes",
+]
 
 F64 = npt.NDArray[np.float64]
 
@@ -93,6 +106,12 @@ HEAD = 1 << 17
 
 ROWS = 1 << 16
 """Default rows a chunk."""
+
+BAG_ROWS = 1 << 16
+"""Most messages a bag chunk holds (they pass through Python tuples first)."""
+
+BAG_HEAD = 4096
+"""Messages a bag's head holds (its units are the message's; only zero stamps are judged)."""
 
 STREAMED = ("text", "npy", "mat", "parquet", "rosbag1", "rosbag2", "ulog")
 """The formats :func:`chunk_source` reads chunk by chunk."""
@@ -269,8 +288,11 @@ def _parquet(path: Path, rows: int) -> _Plan:
     from imunoise.io import parquet  # noqa: PLC0415
 
     errors = (pa.ArrowInvalid, pa.ArrowIOError, OSError)
+    # Without pre-buffering, and with buffered column reads, a pass holds a
+    # few MB of pyarrow's memory, not whole row groups (measured: 300 MB).
+    opts: dict[str, Any] = {"pre_buffer": False, "buffer_size": 1 << 20}
     try:
-        pf = pq.ParquetFile(path)
+        pf = pq.ParquetFile(path, **opts)
         batches = []
         got = 0
         for b in pf.iter_batches(batch_size=rows):
@@ -286,7 +308,7 @@ def _parquet(path: Path, rows: int) -> _Plan:
     def blocks(cols: list[int]) -> Iterator[list[F64]]:
         want = [head.names[c] for c in cols]
         try:
-            for b in pq.ParquetFile(path).iter_batches(batch_size=rows, columns=want):
+            for b in pq.ParquetFile(path, **opts).iter_batches(batch_size=rows, columns=want):
                 out = []
                 for w in want:
                     got = parquet.column_array(pa.chunked_array([b.column(w)]))
@@ -323,10 +345,11 @@ def _bag(path: Path, topic: str | None, rows: int) -> _Plan:
 
     info: dict[str, Any] = {}
     first: list[tuple[Any, ...]] = []
-    it = _bag_batches(path, topic, rows, info)
+    # Units and the time unit are the message's: a short head settles the layout.
+    it = _bag_batches(path, topic, min(rows, BAG_HEAD), info)
     for b in it:
         first.extend(b)
-        if len(first) >= HEAD:
+        if len(first) >= min(HEAD, BAG_HEAD):
             break
     it.close()
     if not first:
@@ -549,7 +572,7 @@ def _plan(p: Path, fmt: str, topic: str | None, rows: int) -> _Plan:
     if fmt == "parquet":
         return _parquet(p, rows)
     if fmt in ("rosbag1", "rosbag2"):
-        return _bag(p, topic, rows)
+        return _bag(p, topic, min(rows, BAG_ROWS))
     if fmt == "ulog":
         from imunoise.io import ulog  # noqa: PLC0415
 
