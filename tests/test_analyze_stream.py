@@ -110,6 +110,8 @@ def test_auto_streams_past_the_threshold(
     assert not use_streaming(imu_csv, opts, "never", 0)
     _run(imu_csv, tmp_path / "a", "--stream-threshold", "1e6")
     assert "read in chunks" in capsys.readouterr().err
+    assert main(["analyze", str(imu_csv), "--stream-threshold", "-1"]) == 2
+    assert "--stream-threshold -1: give a number of bytes >= 0" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("fmt", ["parquet", "rosbag1"])

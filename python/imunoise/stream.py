@@ -19,6 +19,16 @@ variance, whose sliding sum of ``m`` second differences spans ``3 m``;
 would pass ``max_memory`` are dropped with a warning that says how much
 they need. Every kind is streamed (:data:`STREAM_KINDS`).
 
+A log file is a source too: :func:`imunoise.io.chunks.chunk_source` takes
+:func:`imunoise.read`'s options and gives its samples in SI, chunk by
+chunk; over such a source, pass 1 also checks the timestamps and samples
+(:class:`~imunoise.io.stream_timing.TimingScan`), finds the rate when the
+log does not state it, and refuses a log that is not finite and uniform
+as :meth:`Recording.require_uniform` does, before pass 2 starts.
+:func:`stream_passes` is the same with hooks (each chunk, and a check
+between the passes) and returns the timing too: ``imunoise analyze``
+builds on it (:mod:`imunoise.stream_analysis`).
+
 >>> import numpy as np, imunoise
 >>> y = imunoise.simulate(600.0, 100.0, arw=1e-3, seed=2)
 >>> source = lambda: (y[i : i + 7000, None] for i in range(0, y.size, 7000))

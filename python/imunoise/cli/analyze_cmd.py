@@ -192,6 +192,10 @@ def run(args: argparse.Namespace) -> int:
     options = AnalyzeOptions.from_args(args)
     if not (math.isfinite(args.kalibr_inflate) and args.kalibr_inflate > 0):
         raise InvalidParameterError(f"--kalibr-inflate {args.kalibr_inflate}: must be > 0")
+    if not (math.isfinite(args.stream_threshold) and args.stream_threshold >= 0):
+        raise InvalidParameterError(
+            f"--stream-threshold {args.stream_threshold:g}: give a number of bytes >= 0"
+        )
     if args.file is not None and use_streaming(
         args.file, options, args.stream, args.stream_threshold
     ):
