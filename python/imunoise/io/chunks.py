@@ -136,6 +136,12 @@ class ChunkSource:
     :class:`~imunoise.io.stream_timing.TimingScan`). ``rows``: the row count
     when the file says it up front (None for text). ``size``: bytes on disk.
     ``notes``: what was guessed or left out, as :attr:`Recording.notes`.
+
+    How the chunks are made: ``blocks(columns)`` iterates over the file's
+    raw columns (by index in ``table.names``) from the start;
+    ``time_index`` is the time column (None: none), ``time_factor`` its
+    factor to seconds, ``picks`` the channels' columns and ``factors``
+    their factors to SI (None: kept as they are, "other" channels).
     """
 
     path: str
