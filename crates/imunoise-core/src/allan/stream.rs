@@ -30,26 +30,13 @@ use super::{edf_for, noise_id, Kind, Point};
 use crate::sum::Neumaier;
 use crate::Error;
 
-/// `sum (d-th difference)^2` of aligned pieces: `x[k]` is the stretch at
-/// offset `k m`, all of length `len`; parallel over the stretch.
-fn kernel_sum(x: &[&[f64]], len: usize, d: usize) -> f64 {
-    use rayon::prelude::*;
-    const PART: usize = 1 << 16;
-    let parts: Vec<f64> = (0..len)
-        .step_by(PART)
-        .collect::<Vec<_>>()
-        .par_iter()
-        .map(|&s| {
-            let e = (s + PART).min(len);
-            if d == 2 {
-                super::simd::dispatch_second(&x[0][s..e], &x[1][s..e], &x[2][s..e])
-            } else {
-                super::simd::dispatch_third(&x[0][s..e], &x[1][s..e], &x[2][s..e], &x[3][s..e])
-            }
-        })
-        .collect();
-    crate::sum::sum(parts)
-}
+/// Newest phase points one parallel task of [`Sweep::run_overlapping`] covers.
+const TASK: usize = 1 << 16;
+/// Newest points swept for every factor before moving on, so that the
+/// stretches of all factors are read while in cache (as the in-memory
+/// fused kernel does: on an octave grid `x[g - 2m]` is the next factor's
+/// `x[g - m']`).
+const TILE: usize = 1 << 10;
 
 /// Pass 1: block sums of the rate, its mean and the first non-finite sample.
 #[derive(Debug, Clone, Default)]
@@ -141,8 +128,8 @@ impl Phase {
 /// Streamed lag-1 autocorrelation sums of one differencing level.
 #[derive(Debug, Clone, Default)]
 struct Lag1 {
-    shift: Option<f64>,
-    prev: Option<f64>,
+    /// The first value pushed (the shift), once `count > 0`.
+    shift: f64,
     count: usize,
     sum: f64,
     sq: f64,
@@ -153,17 +140,18 @@ struct Lag1 {
 
 impl Lag1 {
     fn push(&mut self, u: f64) {
-        let s = *self.shift.get_or_insert(u);
-        let v = u - s;
-        if let Some(p) = self.prev {
-            self.cross += p * v;
+        if self.count == 0 {
+            self.shift = u;
+        }
+        let v = u - self.shift;
+        if self.count > 0 {
+            self.cross += self.last * v;
         } else {
             self.first = v;
         }
         self.sum += v;
         self.sq += v * v;
         self.last = v;
-        self.prev = Some(v);
         self.count += 1;
     }
 
@@ -184,18 +172,22 @@ impl Lag1 {
 /// Noise identification of one factor, streamed (see [`noise_id`]).
 #[derive(Debug, Clone, Default)]
 struct NoiseStream {
-    /// The last phase values at multiples of m: x_{(k-3)m} .. x_{km}.
-    hist: Vec<f64>,
+    /// The last phase values at multiples of m: x_{(k-3)m} .. x_{km}
+    /// (the first `len`, oldest first).
+    hist: [f64; 4],
+    len: usize,
     levels: [Lag1; 3],
 }
 
 impl NoiseStream {
     fn push(&mut self, x: f64) {
-        self.hist.push(x);
-        if self.hist.len() > 4 {
-            self.hist.remove(0);
+        if self.len < 4 {
+            self.hist[self.len] = x;
+            self.len += 1;
+        } else {
+            self.hist = [self.hist[1], self.hist[2], self.hist[3], x];
         }
-        let h = &self.hist;
+        let h = &self.hist[..self.len];
         let k = h.len();
         if k >= 2 {
             self.levels[0].push(h[k - 1] - h[k - 2]);
@@ -251,6 +243,7 @@ pub struct Sweep {
     kind: Kind,
     ms: Vec<usize>,
     terms: Vec<usize>,
+    /// The next term start of each factor (non-overlapping kinds).
     next: Vec<usize>,
     sums: Vec<Neumaier>,
     noise: Vec<NoiseStream>,
@@ -355,14 +348,26 @@ impl Sweep {
         })?;
         let mean = self.phase.mean;
         let mut local = 0.0;
+        let c = self.capacity;
+        let mut pos = self.end % c;
         for v in &self.pending {
             local += v - mean;
-            self.ring[self.end % self.capacity] = base + local;
-            if self.head.len() < self.head_len {
+            self.ring[pos] = base + local;
+            pos += 1;
+            if pos == c {
+                pos = 0;
+            }
+        }
+        let wanted = self.head_len.saturating_sub(self.head.len());
+        if wanted > 0 {
+            // The phase just written, again: the first values of the log.
+            let mut local = 0.0;
+            for v in self.pending.iter().take(wanted) {
+                local += v - mean;
                 self.head.push(base + local);
             }
-            self.end += 1;
         }
+        self.end += self.pending.len();
         self.seen += self.pending.len();
         self.pending.clear();
         if self.end - self.ran >= RUN {
@@ -393,9 +398,9 @@ impl Sweep {
         }
     }
 
-    /// Kernels over every term whose points are all written, factor by
-    /// factor (their stretches lie at different places in the ring), each
-    /// in parallel over its stretch.
+    /// Kernels over every term whose points are all written: the
+    /// overlapping kinds all factors at once ([`Sweep::run_overlapping`]),
+    /// the others factor by factor; then the noise identification.
     fn run(&mut self) {
         let end = self.end;
         let d = self.kind.difference_order() as usize;
@@ -403,30 +408,14 @@ impl Sweep {
             self.kind,
             Kind::Overlapping | Kind::OverlappingHadamard | Kind::Total
         );
-        let n_phase = self.phase.n + 1;
+        if overlapping {
+            self.run_overlapping(end);
+        }
         for (j, &m) in self.ms.clone().iter().enumerate() {
             let ready = end.saturating_sub(d * m);
-            let offsets: Vec<usize> = (0..=d).map(|k| k * m).collect();
             if matches!(self.kind, Kind::Modified | Kind::Time) {
                 self.run_modified(j, m, end);
-            } else if overlapping {
-                // The total variance's middle points need no reflection.
-                let terms = if self.kind == Kind::Total {
-                    n_phase - 2 * m
-                } else {
-                    self.terms[j]
-                };
-                let hi = ready.min(terms);
-                let lo = self.next[j];
-                let mut total = Neumaier::default();
-                self.pieces(lo, hi.max(lo), &offsets, &mut |sl| {
-                    let len = sl[0].len();
-                    let x: Vec<&[f64]> = sl.to_vec();
-                    total.add(kernel_sum(&x, len, d));
-                });
-                self.sums[j].add(total.value());
-                self.next[j] = hi.max(lo);
-            } else {
+            } else if !overlapping {
                 let hi = ready.min(self.terms[j] * m);
                 let mut i = self.next[j];
                 let c = self.capacity;
@@ -442,14 +431,106 @@ impl Sweep {
                 }
                 self.next[j] = i;
             }
-            // Noise identification: phase values at multiples of m.
-            while self.next_noise[j] < end {
-                let x = self.ring[self.next_noise[j] % self.capacity];
-                self.noise[j].push(x);
-                self.next_noise[j] += m;
-            }
         }
+        self.identify(end);
         self.ran = end;
+    }
+
+    /// Noise identification: each factor's phase values at multiples of
+    /// its `m` written before `end`.
+    fn identify(&mut self, end: usize) {
+        let (ring, c) = (&self.ring, self.capacity);
+        for ((noise, next), &m) in self
+            .noise
+            .iter_mut()
+            .zip(&mut self.next_noise)
+            .zip(&self.ms)
+        {
+            let mut g = *next;
+            let mut pos = g % c;
+            while g < end {
+                noise.push(ring[pos]);
+                g += m;
+                pos += m; // m < c: the window holds 2 m + 1 values at least
+                if pos >= c {
+                    pos -= c;
+                }
+            }
+            *next = g;
+        }
+    }
+
+    /// The overlapping kinds' terms (the total variance's middle) whose
+    /// newest point `g = i + d m` was written since the last run
+    /// (`ran .. end`): `sum (d-th difference)^2` of `x[g - d m], .., x[g]`,
+    /// every factor tile by tile, tasks of [`TASK`] points in parallel,
+    /// their sums added in order (the same result whatever the threads).
+    fn run_overlapping(&mut self, end: usize) {
+        use rayon::prelude::*;
+        let d = self.kind.difference_order() as usize;
+        let (ring, c, ms) = (&self.ring, self.capacity, &self.ms);
+        // The stretch of `len` ring values from global index `at`, copied
+        // into `buf` where it wraps around the end of the ring.
+        let stretch = |at: usize, len: usize, buf: &mut Vec<f64>| -> (usize, bool) {
+            let p = at % c;
+            if p + len <= c {
+                return (p, false);
+            }
+            buf.clear();
+            buf.extend_from_slice(&ring[p..]);
+            buf.extend_from_slice(&ring[..len - (c - p)]);
+            (0, true)
+        };
+        let starts: Vec<usize> = (self.ran..end).step_by(TASK).collect();
+        let partial: Vec<Vec<f64>> = starts
+            .par_iter()
+            .map(|&t0| {
+                let t1 = (t0 + TASK).min(end);
+                let mut out = vec![0.0; ms.len()];
+                let mut bufs: [Vec<f64>; 4] = Default::default();
+                let mut g0 = t0;
+                while g0 < t1 {
+                    let g1 = (g0 + TILE).min(t1);
+                    for (j, &m) in ms.iter().enumerate() {
+                        let lo = g0.max(d * m);
+                        if lo >= g1 {
+                            continue;
+                        }
+                        let len = g1 - lo;
+                        let mut at = [(0, false); 4];
+                        for (k, slot) in at.iter_mut().enumerate().take(d + 1) {
+                            *slot = stretch(lo - (d - k) * m, len, &mut bufs[k]);
+                        }
+                        let x: Vec<&[f64]> = at
+                            .iter()
+                            .take(d + 1)
+                            .enumerate()
+                            .map(|(k, &(p, copied))| {
+                                if copied {
+                                    &bufs[k][..len]
+                                } else {
+                                    &ring[p..p + len]
+                                }
+                            })
+                            .collect();
+                        out[j] += if d == 2 {
+                            super::simd::dispatch_second(x[0], x[1], x[2])
+                        } else {
+                            super::simd::dispatch_third(x[0], x[1], x[2], x[3])
+                        };
+                    }
+                    g0 = g1;
+                }
+                out
+            })
+            .collect();
+        for (j, sum) in self.sums.iter_mut().enumerate() {
+            let mut total = Neumaier::default();
+            for p in &partial {
+                total.add(p[j]);
+            }
+            sum.add(total.value());
+        }
     }
 
     /// The modified variance's terms at factor `m` (index `j`) whose phase
