@@ -80,6 +80,9 @@ def test_python_tour_runs() -> None:
         "imunoise.cli.denoise_cmd",
         "imunoise.dynamic",
         "imunoise.report.paper_report",
+        "imunoise.io.chunks",
+        "imunoise.io.stream_timing",
+        "imunoise.stream_analysis",
     ],
 )
 def test_docstring_examples(name: str) -> None:

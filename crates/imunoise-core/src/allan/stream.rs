@@ -12,38 +12,31 @@
 //! in-memory one but for the order of the final additions (1e-13
 //! relative).
 //!
-//! Kinds: `overlapping`, `standard`, `hadamard`, `overlapping_hadamard`
-//! (the modified and total variances need the whole record at once: their
-//! sliding window and reflected ends are not streamed here). The noise
-//! type of each tau is identified on the way, from the phase at multiples
-//! of `m`, with shifted running sums.
+//! Kinds: `overlapping`, `standard`, `hadamard`, `overlapping_hadamard`,
+//! and `modified` and `time`: their sum over a sliding window of `m`
+//! second differences needs `3 m` phase values, and is computed as in
+//! memory (the window slid by one third difference, recomputed from its
+//! definition every `4 m` terms, the squares summed in blocks), so it
+//! equals the in-memory result to the last bit but for the final
+//! additions. The total variance is the overlapping sum over the middle
+//! points plus the reflected ends, from the first `2 m_max + 1` phase
+//! values (kept) and the last (still in the window at the end). The
+//! noise type of each tau is identified on the way, from the phase at
+//! multiples of `m`, with shifted running sums.
 
-use super::kernels::normaliser;
+use super::kernels::{normaliser, total_edges, BLOCK as TERMS_BLOCK};
 use super::phase::{lane_sum, BLOCK};
 use super::{edf_for, noise_id, Kind, Point};
 use crate::sum::Neumaier;
 use crate::Error;
 
-/// `sum (d-th difference)^2` of aligned pieces: `x[k]` is the stretch at
-/// offset `k m`, all of length `len`; parallel over the stretch.
-fn kernel_sum(x: &[&[f64]], len: usize, d: usize) -> f64 {
-    use rayon::prelude::*;
-    const PART: usize = 1 << 16;
-    let parts: Vec<f64> = (0..len)
-        .step_by(PART)
-        .collect::<Vec<_>>()
-        .par_iter()
-        .map(|&s| {
-            let e = (s + PART).min(len);
-            if d == 2 {
-                super::simd::dispatch_second(&x[0][s..e], &x[1][s..e], &x[2][s..e])
-            } else {
-                super::simd::dispatch_third(&x[0][s..e], &x[1][s..e], &x[2][s..e], &x[3][s..e])
-            }
-        })
-        .collect();
-    crate::sum::sum(parts)
-}
+/// Newest phase points one parallel task of [`Sweep::run_overlapping`] covers.
+const TASK: usize = 1 << 16;
+/// Newest points swept for every factor before moving on, so that the
+/// stretches of all factors are read while in cache (as the in-memory
+/// fused kernel does: on an octave grid `x[g - 2m]` is the next factor's
+/// `x[g - m']`).
+const TILE: usize = 1 << 10;
 
 /// Pass 1: block sums of the rate, its mean and the first non-finite sample.
 #[derive(Debug, Clone, Default)]
@@ -135,8 +128,8 @@ impl Phase {
 /// Streamed lag-1 autocorrelation sums of one differencing level.
 #[derive(Debug, Clone, Default)]
 struct Lag1 {
-    shift: Option<f64>,
-    prev: Option<f64>,
+    /// The first value pushed (the shift), once `count > 0`.
+    shift: f64,
     count: usize,
     sum: f64,
     sq: f64,
@@ -147,17 +140,18 @@ struct Lag1 {
 
 impl Lag1 {
     fn push(&mut self, u: f64) {
-        let s = *self.shift.get_or_insert(u);
-        let v = u - s;
-        if let Some(p) = self.prev {
-            self.cross += p * v;
+        if self.count == 0 {
+            self.shift = u;
+        }
+        let v = u - self.shift;
+        if self.count > 0 {
+            self.cross += self.last * v;
         } else {
             self.first = v;
         }
         self.sum += v;
         self.sq += v * v;
         self.last = v;
-        self.prev = Some(v);
         self.count += 1;
     }
 
@@ -178,18 +172,22 @@ impl Lag1 {
 /// Noise identification of one factor, streamed (see [`noise_id`]).
 #[derive(Debug, Clone, Default)]
 struct NoiseStream {
-    /// The last phase values at multiples of m: x_{(k-3)m} .. x_{km}.
-    hist: Vec<f64>,
+    /// The last phase values at multiples of m: x_{(k-3)m} .. x_{km}
+    /// (the first `len`, oldest first).
+    hist: [f64; 4],
+    len: usize,
     levels: [Lag1; 3],
 }
 
 impl NoiseStream {
     fn push(&mut self, x: f64) {
-        self.hist.push(x);
-        if self.hist.len() > 4 {
-            self.hist.remove(0);
+        if self.len < 4 {
+            self.hist[self.len] = x;
+            self.len += 1;
+        } else {
+            self.hist = [self.hist[1], self.hist[2], self.hist[3], x];
         }
-        let h = &self.hist;
+        let h = &self.hist[..self.len];
         let k = h.len();
         if k >= 2 {
             self.levels[0].push(h[k - 1] - h[k - 2]);
@@ -217,6 +215,27 @@ impl NoiseStream {
     }
 }
 
+/// The modified variance's running state at one factor (see [`Sweep::run_modified`]).
+#[derive(Debug, Clone, Default)]
+struct Sliding {
+    /// The window sum of `m` second differences at the current term.
+    window: Neumaier,
+    /// Squares of the current block of terms.
+    block: f64,
+    /// Blocks summed so far.
+    total: Neumaier,
+    /// The next term to take.
+    next: usize,
+}
+
+/// Phase values a kind's terms span, in units of `m` (plus one).
+fn span(kind: Kind) -> usize {
+    match kind {
+        Kind::Modified | Kind::Time => 3,
+        _ => kind.difference_order() as usize,
+    }
+}
+
 /// Pass 2: the phase rebuilt and swept through a bounded window.
 #[derive(Debug, Clone)]
 pub struct Sweep {
@@ -224,10 +243,15 @@ pub struct Sweep {
     kind: Kind,
     ms: Vec<usize>,
     terms: Vec<usize>,
+    /// The next term start of each factor (non-overlapping kinds).
     next: Vec<usize>,
     sums: Vec<Neumaier>,
     noise: Vec<NoiseStream>,
     next_noise: Vec<usize>,
+    sliding: Vec<Sliding>,
+    /// The first phase values (the total variance's left reflection), up to `head_len`.
+    head: Vec<f64>,
+    head_len: usize,
     /// Ring of the last `capacity` phase values: global index g at g % capacity.
     ring: Vec<f64>,
     capacity: usize,
@@ -248,16 +272,6 @@ impl Sweep {
     /// log's length are dropped); `max_window` bounds the phase values
     /// kept, and a factor needing more is an error that says so.
     pub fn new(phase: Phase, kind: Kind, ms: &[usize], max_window: usize) -> Result<Sweep, Error> {
-        if !matches!(
-            kind,
-            Kind::Overlapping | Kind::Standard | Kind::Hadamard | Kind::OverlappingHadamard
-        ) {
-            return Err(Error::InvalidParameter(format!(
-                "the {} variance is not streamed (it needs the whole record); \
-                 use overlapping, standard, hadamard or overlapping_hadamard",
-                kind.name()
-            )));
-        }
         let n_phase = phase.n + 1;
         let mut ms: Vec<usize> = ms
             .iter()
@@ -273,8 +287,7 @@ impl Sweep {
                 what: format!("the {} variance at the shortest tau asked for", kind.name()),
             });
         }
-        let d = kind.difference_order() as usize;
-        let keep = d * ms[ms.len() - 1] + 1;
+        let keep = span(kind) * ms[ms.len() - 1] + 1;
         if keep > max_window {
             return Err(Error::InvalidParameter(format!(
                 "averaging factor {} needs a window of {keep} phase values, beyond the {} \
@@ -297,6 +310,13 @@ impl Sweep {
             sums: vec![Neumaier::default(); count],
             noise: vec![NoiseStream::default(); count],
             next_noise: vec![0; count],
+            sliding: vec![Sliding::default(); count],
+            head: vec![0.0],
+            head_len: if kind == Kind::Total {
+                keep.min(n_phase)
+            } else {
+                1
+            },
             ring: vec![0.0; (keep + RUN).min(n_phase)],
             capacity: (keep + RUN).min(n_phase),
             end: 1, // x_0 = 0 is already in place
@@ -328,11 +348,26 @@ impl Sweep {
         })?;
         let mean = self.phase.mean;
         let mut local = 0.0;
+        let c = self.capacity;
+        let mut pos = self.end % c;
         for v in &self.pending {
             local += v - mean;
-            self.ring[self.end % self.capacity] = base + local;
-            self.end += 1;
+            self.ring[pos] = base + local;
+            pos += 1;
+            if pos == c {
+                pos = 0;
+            }
         }
+        let wanted = self.head_len.saturating_sub(self.head.len());
+        if wanted > 0 {
+            // The phase just written, again: the first values of the log.
+            let mut local = 0.0;
+            for v in self.pending.iter().take(wanted) {
+                local += v - mean;
+                self.head.push(base + local);
+            }
+        }
+        self.end += self.pending.len();
         self.seen += self.pending.len();
         self.pending.clear();
         if self.end - self.ran >= RUN {
@@ -363,28 +398,24 @@ impl Sweep {
         }
     }
 
-    /// Kernels over every term whose points are all written, factor by
-    /// factor (their stretches lie at different places in the ring), each
-    /// in parallel over its stretch.
+    /// Kernels over every term whose points are all written: the
+    /// overlapping kinds all factors at once ([`Sweep::run_overlapping`]),
+    /// the others factor by factor; then the noise identification.
     fn run(&mut self) {
         let end = self.end;
         let d = self.kind.difference_order() as usize;
-        let overlapping = matches!(self.kind, Kind::Overlapping | Kind::OverlappingHadamard);
-        for (j, &m) in self.ms.iter().enumerate() {
+        let overlapping = matches!(
+            self.kind,
+            Kind::Overlapping | Kind::OverlappingHadamard | Kind::Total
+        );
+        if overlapping {
+            self.run_overlapping(end);
+        }
+        for (j, &m) in self.ms.clone().iter().enumerate() {
             let ready = end.saturating_sub(d * m);
-            let offsets: Vec<usize> = (0..=d).map(|k| k * m).collect();
-            if overlapping {
-                let hi = ready.min(self.terms[j]);
-                let lo = self.next[j];
-                let mut total = Neumaier::default();
-                self.pieces(lo, hi.max(lo), &offsets, &mut |sl| {
-                    let len = sl[0].len();
-                    let x: Vec<&[f64]> = sl.to_vec();
-                    total.add(kernel_sum(&x, len, d));
-                });
-                self.sums[j].add(total.value());
-                self.next[j] = hi.max(lo);
-            } else {
+            if matches!(self.kind, Kind::Modified | Kind::Time) {
+                self.run_modified(j, m, end);
+            } else if !overlapping {
                 let hi = ready.min(self.terms[j] * m);
                 let mut i = self.next[j];
                 let c = self.capacity;
@@ -400,14 +431,155 @@ impl Sweep {
                 }
                 self.next[j] = i;
             }
-            // Noise identification: phase values at multiples of m.
-            while self.next_noise[j] < end {
-                let x = self.ring[self.next_noise[j] % self.capacity];
-                self.noise[j].push(x);
-                self.next_noise[j] += m;
-            }
         }
+        self.identify(end);
         self.ran = end;
+    }
+
+    /// Noise identification: each factor's phase values at multiples of
+    /// its `m` written before `end`.
+    fn identify(&mut self, end: usize) {
+        let (ring, c) = (&self.ring, self.capacity);
+        for ((noise, next), &m) in self
+            .noise
+            .iter_mut()
+            .zip(&mut self.next_noise)
+            .zip(&self.ms)
+        {
+            let mut g = *next;
+            let mut pos = g % c;
+            while g < end {
+                noise.push(ring[pos]);
+                g += m;
+                pos += m; // m < c: the window holds 2 m + 1 values at least
+                if pos >= c {
+                    pos -= c;
+                }
+            }
+            *next = g;
+        }
+    }
+
+    /// The overlapping kinds' terms (the total variance's middle) whose
+    /// newest point `g = i + d m` was written since the last run
+    /// (`ran .. end`): `sum (d-th difference)^2` of `x[g - d m], .., x[g]`,
+    /// every factor tile by tile, tasks of [`TASK`] points in parallel,
+    /// their sums added in order (the same result whatever the threads).
+    fn run_overlapping(&mut self, end: usize) {
+        use rayon::prelude::*;
+        let d = self.kind.difference_order() as usize;
+        let (ring, c, ms) = (&self.ring, self.capacity, &self.ms);
+        // The stretch of `len` ring values from global index `at`, copied
+        // into `buf` where it wraps around the end of the ring.
+        let stretch = |at: usize, len: usize, buf: &mut Vec<f64>| -> (usize, bool) {
+            let p = at % c;
+            if p + len <= c {
+                return (p, false);
+            }
+            buf.clear();
+            buf.extend_from_slice(&ring[p..]);
+            buf.extend_from_slice(&ring[..len - (c - p)]);
+            (0, true)
+        };
+        let starts: Vec<usize> = (self.ran..end).step_by(TASK).collect();
+        let partial: Vec<Vec<f64>> = starts
+            .par_iter()
+            .map(|&t0| {
+                let t1 = (t0 + TASK).min(end);
+                let mut out = vec![0.0; ms.len()];
+                let mut bufs: [Vec<f64>; 4] = Default::default();
+                let mut g0 = t0;
+                while g0 < t1 {
+                    let g1 = (g0 + TILE).min(t1);
+                    for (j, &m) in ms.iter().enumerate() {
+                        let lo = g0.max(d * m);
+                        if lo >= g1 {
+                            continue;
+                        }
+                        let len = g1 - lo;
+                        let mut at = [(0, false); 4];
+                        for (k, slot) in at.iter_mut().enumerate().take(d + 1) {
+                            *slot = stretch(lo - (d - k) * m, len, &mut bufs[k]);
+                        }
+                        let x: Vec<&[f64]> = at
+                            .iter()
+                            .take(d + 1)
+                            .enumerate()
+                            .map(|(k, &(p, copied))| {
+                                if copied {
+                                    &bufs[k][..len]
+                                } else {
+                                    &ring[p..p + len]
+                                }
+                            })
+                            .collect();
+                        out[j] += if d == 2 {
+                            super::simd::dispatch_second(x[0], x[1], x[2])
+                        } else {
+                            super::simd::dispatch_third(x[0], x[1], x[2], x[3])
+                        };
+                    }
+                    g0 = g1;
+                }
+                out
+            })
+            .collect();
+        for (j, sum) in self.sums.iter_mut().enumerate() {
+            let mut total = Neumaier::default();
+            for p in &partial {
+                total.add(p[j]);
+            }
+            sum.add(total.value());
+        }
+    }
+
+    /// The modified variance's terms at factor `m` (index `j`) whose phase
+    /// values are all written (before `end`): term `t` is the square of
+    /// `w_t = sum_{i=t}^{t+m-1} (x_{i+2m} - 2 x_{i+m} + x_i)`, with
+    /// `w_t = w_{t-1} + (x_{t-1+3m} - 3 x_{t-1+2m} + 3 x_{t-1+m} - x_{t-1})`
+    /// but for `t` a multiple of `4 m`, where it is summed afresh: the
+    /// operations of the in-memory kernel, in its order.
+    fn run_modified(&mut self, j: usize, m: usize, end: usize) {
+        let ready = (end + 1).saturating_sub(3 * m).min(self.terms[j]);
+        let mut st = std::mem::take(&mut self.sliding[j]);
+        let c = self.capacity;
+        let ring = &self.ring;
+        let afresh = |t: usize| {
+            let mut w = Neumaier::default();
+            for i in t..t + m {
+                w.add(ring[(i + 2 * m) % c] - 2.0 * ring[(i + m) % c] + ring[i % c]);
+            }
+            w
+        };
+        let refresh = 4 * m;
+        let take = |st: &mut Sliding, t: usize, slide: Option<f64>| {
+            match slide {
+                Some(v) if t % refresh != 0 => st.window.add(v),
+                _ => st.window = afresh(t),
+            }
+            let w = st.window.value();
+            st.block += w * w;
+            if t % TERMS_BLOCK == TERMS_BLOCK - 1 {
+                st.total.add(st.block);
+                st.block = 0.0;
+            }
+            st.next = t + 1;
+        };
+        if st.next == 0 && ready > 0 {
+            take(&mut st, 0, None);
+        }
+        // Terms t >= 1 slide by the third difference at k = t - 1.
+        let lo = st.next.saturating_sub(1);
+        let hi = ready.saturating_sub(1).max(lo);
+        self.pieces(lo, hi, &[0, m, 2 * m, 3 * m], &mut |sl| {
+            let (x0, x1, x2, x3) = (sl[0], sl[1], sl[2], sl[3]);
+            for q in 0..x0.len() {
+                let v = x3[q] - 3.0 * x2[q] + 3.0 * x1[q] - x0[q];
+                let t = st.next;
+                take(&mut st, t, Some(v));
+            }
+        });
+        self.sliding[j] = st;
     }
 
     /// The variance at every factor; `noise` fixes the EDF's noise type, or
@@ -423,6 +595,12 @@ impl Sweep {
                 self.seen, self.phase.n
             )));
         }
+        if matches!(self.kind, Kind::Modified | Kind::Time) {
+            for (sum, st) in self.sums.iter_mut().zip(&self.sliding) {
+                *sum = st.total;
+                sum.add(st.block);
+            }
+        }
         let n_phase = self.phase.n + 1;
         let tau0 = 1.0 / rate;
         let d = self.kind.difference_order() as i32;
@@ -433,7 +611,18 @@ impl Sweep {
             .enumerate()
             .map(|(j, &m)| {
                 let n = self.terms[j];
-                let var = self.sums[j].value() / n as f64 / normaliser(self.kind, m);
+                let mean_square = if self.kind == Kind::Total {
+                    let (head, ring, c) = (&self.head, &self.ring, self.capacity);
+                    let x = |i: usize| if i < head.len() { head[i] } else { ring[i % c] };
+                    total_edges(n_phase, m, self.sums[j].value(), x)
+                } else {
+                    self.sums[j].value() / n as f64
+                };
+                let mut var = mean_square / normaliser(self.kind, m);
+                if self.kind == Kind::Time {
+                    let tau = m as f64 * tau0;
+                    var *= tau * tau / 3.0;
+                }
                 let alpha = edf.then(|| {
                     let a = noise.or_else(|| self.noise[j].alpha()).unwrap_or(last);
                     last = a;
@@ -494,6 +683,9 @@ mod tests {
             Kind::Standard,
             Kind::Hadamard,
             Kind::OverlappingHadamard,
+            Kind::Modified,
+            Kind::Time,
+            Kind::Total,
         ] {
             let opts = Options {
                 kind,
@@ -527,7 +719,13 @@ mod tests {
         // wrap around it several times.
         let y = series(2 * RUN + 77_777);
         let ms = [1, 2, 7, 1000, 4096, 30_000];
-        for kind in [Kind::Overlapping, Kind::Standard, Kind::OverlappingHadamard] {
+        for kind in [
+            Kind::Overlapping,
+            Kind::Standard,
+            Kind::OverlappingHadamard,
+            Kind::Modified,
+            Kind::Total,
+        ] {
             let opts = Options {
                 kind,
                 input: Input::Rate,
@@ -552,7 +750,9 @@ mod tests {
         scan.push(&y).unwrap();
         let phase = scan.finish();
         assert!(Sweep::new(phase.clone(), Kind::Overlapping, &[1, 1000], 100).is_err());
-        assert!(Sweep::new(phase.clone(), Kind::Modified, &[1], usize::MAX).is_err());
+        // The modified variance spans 3 m + 1 phase values.
+        assert!(Sweep::new(phase.clone(), Kind::Modified, &[100], 300).is_err());
+        assert!(Sweep::new(phase.clone(), Kind::Modified, &[100], 301).is_ok());
         let sweep = Sweep::new(phase, Kind::Overlapping, &[1, 2, 4], usize::MAX).unwrap();
         assert!(sweep.ring.len() <= 9 + RUN);
     }
