@@ -22,9 +22,9 @@ checks the timestamps as they pass.
 How each format is read (:data:`STREAMED`):
 
 ==========  ===============================================================
-text        pyarrow's streaming CSV reader (:func:`pyarrow.csv.open_csv`),
-            block by block, laid out by :mod:`.text`'s sniffing (a hook: the
-            Rust block parser will replace it)
+text        the core's parallel parser, one block of text at a time
+            (:func:`.text.iter_columns`; pyarrow's streaming reader for quoted
+            data), laid out by :func:`.text.sniff` as ``read`` does
 npy         plain reads of ``rows`` rows (C or Fortran order)
 parquet     :meth:`pyarrow.parquet.ParquetFile.iter_batches`, only the
             columns picked
@@ -58,7 +58,6 @@ True
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,7 +76,6 @@ from imunoise.io._common import (
     _time_factor,
     _units,
     _values,
-    recognise_time,
     table_from_variables,
 )
 from imunoise.units import parse_unit
@@ -478,95 +476,28 @@ def _mat73(path: Path, topic: str | None, rows: int) -> _Plan:
     return _Plan(head, blocks, n)
 
 
-# -- text (the hook for the block parser) ----------------------------------------------------
-
-
-def _text_table(
-    path: Path, layout: dict[str, Any], include: list[str], arrays: list[F64 | Chunked]
-) -> Table:
-    """The head's Table, as :func:`.text.read_table` makes it (units row, time unit)."""
-    skip = layout["skip"]
-    names = layout["names"]
-    head = Table(
-        path=str(path),
-        format="text",
-        names=include,
-        arrays=arrays,
-        headerless=names is None,
-        units={n: u for n, u in layout["units"].items() if n in include},
-        where=lambda i: f"line {skip + i + 1}",
-        meta={
-            "delimiter": "whitespace" if layout["delim"] == " " else layout["delim"],
-            "header": names is not None,
-            "columns": include,
-        },
-    )
-    for n, u in list(head.units.items()):
-        ok, tu = recognise_time(n)
-        if ok and tu is None and u in ("s", "ms", "us", "ns"):
-            head.time_unit = u
-            head.time_index = include.index(n)
-        elif not ok:
-            try:
-                parse_unit(u)
-            except ValueError:
-                del head.units[n]
-    return head
+# -- text ------------------------------------------------------------------------------------
 
 
 def _text(path: Path, rows: int) -> _Plan:
-    """Delimited text through :func:`pyarrow.csv.open_csv`, laid out as :mod:`.text` does."""
-    import pyarrow as pa  # noqa: PLC0415
-    import pyarrow.csv as pacsv  # noqa: PLC0415
-
+    """Delimited text through the core's block parser (:func:`.text.iter_columns`)."""
     from imunoise.io import text  # noqa: PLC0415
 
-    layout = text._sniff(path)  # noqa: SLF001  (the shared sniffing, see the module's docstring)
-    names = layout["names"]
-    ncols = len(names) if names is not None else layout["ncols"]
-    col_names = text._unique(names) if names is not None else [f"column {j}" for j in range(ncols)]  # noqa: SLF001
-    if layout["trailing"] and names is None:
-        col_names.append("__trailing")
-    include = [c for c in col_names if not c.startswith("__")]
-    quote: str | bool = '"' if layout["quotes"] else False
-
-    def batches(columns: list[str]) -> Iterator[list[F64]]:
-        source: Any = text._Squeezed(path) if layout["squeeze"] else path.open("rb")  # noqa: SLF001
-        try:
-            reader = pacsv.open_csv(
-                io.BufferedReader(source) if layout["squeeze"] else source,
-                read_options=pacsv.ReadOptions(
-                    skip_rows=layout["skip"],
-                    column_names=col_names,
-                    block_size=max(1 << 20, rows * 8 * ncols),
-                ),
-                parse_options=pacsv.ParseOptions(
-                    delimiter=layout["delim"], quote_char=quote, double_quote=bool(quote)
-                ),
-                convert_options=pacsv.ConvertOptions(
-                    column_types=dict.fromkeys(col_names, pa.float64()),
-                    null_values=text._NULLS,  # noqa: SLF001
-                    include_columns=columns,
-                ),
-            )
-            for b in reader:
-                if b.num_rows:
-                    yield [text._chunk(b.column(c)) for c in columns]  # noqa: SLF001
-        except pa.ArrowInvalid as e:
-            raise text._arrow_error(path, layout, col_names, str(e)) from None  # noqa: SLF001
-        finally:
-            source.close()
-
-    head_cols = _gather(batches(include), len(include))
-    if not head_cols or head_cols[0].shape[0] == 0:
-        what = "a header only" if names is not None else "no data lines"
-        raise ReadError(f"{path}: {what}, no samples; give a log with samples")
-    head = _text_table(path, layout, include, head_cols)
+    layout = text.sniff(path)
+    width = len([c for c in text._col_names(layout) if not c.startswith("__")])  # noqa: SLF001
+    # About ``rows`` rows of text a block (16 bytes a field), at least 4 MiB.
+    size = max(1 << 22, rows * 16 * width)
 
     def blocks(cols: list[int]) -> Iterator[list[F64]]:
-        return batches([include[c] for c in cols])
+        _, parts = text.iter_columns(path, block=size, layout=layout)
+        for b in parts:
+            yield [b[c] for c in cols]
 
-    return _Plan(head, blocks, None)
+    head_cols = _gather(blocks(list(range(width))), width)
+    if not head_cols or head_cols[0].shape[0] == 0:
+        what = "a header only" if layout["names"] is not None else "no data lines"
+        raise ReadError(f"{path}: {what}, no samples; give a log with samples")
+    return _Plan(text.table_of(path, layout, head_cols), blocks, None)
 
 
 # -- the source ------------------------------------------------------------------------------

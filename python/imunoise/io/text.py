@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     from collections.abc import Iterator
     from pathlib import Path
 
-__all__ = ["iter_columns", "read_table"]
+__all__ = ["iter_columns", "read_table", "sniff", "table_of"]
 
 _SAMPLE = 65536
 _NULLS = ["", "nan", "NaN", "NAN", "NA", "N/A", "null", "NULL", "None", "-nan"]
@@ -119,7 +119,8 @@ def _lines(text: str) -> Iterator[tuple[int, str]]:
     yield from enumerate(text.splitlines())
 
 
-def _sniff(path: Path) -> dict[str, Any]:
+def sniff(path: Path) -> dict[str, Any]:
+    """The layout of the text log ``path`` from its first 64 KiB (see the module's docstring)."""
     with path.open("rb") as f:
         raw = f.read(_SAMPLE)
     if not raw.strip():
@@ -297,7 +298,7 @@ def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndar
 
 
 def iter_columns(
-    path: Path, block: int = 1 << 26
+    path: Path, block: int = 1 << 26, layout: dict[str, Any] | None = None
 ) -> tuple[list[str], Iterator[np.ndarray[Any, Any]]]:
     r"""(column names, blocks): the text log ``path`` parsed ``block`` bytes at a time.
 
@@ -306,6 +307,7 @@ def iter_columns(
     (64 MiB of text by default), whatever the file's size. A file with
     quoted data goes through pyarrow's streaming CSV reader instead. Errors
     are those of :func:`read_table`, with the file's line numbers.
+    ``layout``: what :func:`sniff` found, when the caller has it already.
 
     >>> import tempfile, pathlib
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"
@@ -315,7 +317,7 @@ def iter_columns(
     >>> names, len(parts) > 1, sum(b.shape[1] for b in parts)
     (['t', 'gx'], True, 1000)
     """
-    layout = _sniff(path)
+    layout = sniff(path) if layout is None else layout
     col_names = _col_names(layout)
     keep = [j for j, c in enumerate(col_names) if not c.startswith("__")]
     names = [col_names[j] for j in keep]
@@ -397,11 +399,10 @@ def read_table(path: Path) -> Table:
     parallel parser straight from a memory map; files with quoted fields by
     pyarrow's CSV reader.
     """
-    layout = _sniff(path)
+    layout = sniff(path)
     names = layout["names"]
     col_names = _col_names(layout)
     keep = [j for j, c in enumerate(col_names) if not c.startswith("__")]
-    include = [col_names[j] for j in keep]
     arrays: list[np.ndarray[Any, Any] | Chunked]
     if layout["quotes"]:
         columns = _arrow(path, layout, col_names)
@@ -414,6 +415,20 @@ def read_table(path: Path) -> Table:
     if rows == 0:
         what = "a header only" if names is not None else "no data lines"
         raise ReadError(f"{path}: {what}, no samples; give a log with samples")
+    return table_of(path, layout, arrays)
+
+
+def table_of(
+    path: Path, layout: dict[str, Any], arrays: list[np.ndarray[Any, Any] | Chunked]
+) -> Table:
+    """The :class:`Table` of the kept columns' ``arrays`` (all rows, or a streamed head).
+
+    Names, units row, the time unit it states, and line numbers for
+    messages, from ``layout`` (:func:`sniff`); the arrays are the reader's
+    own (``owned``).
+    """
+    names = layout["names"]
+    include = [c for c in _col_names(layout) if not c.startswith("__")]
     units = {n: u for n, u in layout["units"].items() if n in include}
     skip = layout["skip"]
     out = Table(
