@@ -15,13 +15,18 @@ taus with intervals. Not a test.
   (default 3e7, 960 MB as float64), row groups of 1 M rows. In memory:
   ``imunoise.read`` + ``imunoise.allan``; streamed: ``allan_stream`` over
   ``chunk_source`` (row group batches; the timestamps checked in pass 1).
+* ``csv``: the 1e7-row, 7-column CSV of ``benchmarks/read.py`` (``t`` and
+  six axes, 0.9 GB; ``--csv-n`` rows). Read alone: ``imunoise.read`` against
+  one streamed pass over ``chunk_source`` (the core's parser, a block of
+  text at a time); then the whole analysis: ``read`` + ``allan`` of the six
+  axes against ``allan_stream`` (two passes over the text).
 * ``bag``: a ROS 1 bag of ``--bag-n`` Imu messages (default 1e6, 2.8 h at
   100 Hz). In memory: ``imunoise.read`` + ``allan`` of the six axes;
   streamed: ``allan_stream`` over ``chunk_source`` (rosbags, message by
   message: the two passes deserialise every message twice).
 
-    python benchmarks/stream.py [--formats npy,parquet,bag] [--repeat 3]
-        [--n 150000000] [--parquet-n 30000000] [--bag-n 1000000]
+    python benchmarks/stream.py [--formats npy,parquet,csv,bag] [--repeat 3]
+        [--n 150000000] [--parquet-n 30000000] [--csv-n 10000000] [--bag-n 1000000]
 """
 
 from __future__ import annotations
@@ -56,19 +61,29 @@ if fmt == "npy":
     else:
         r = imunoise.allan_stream(npy_source(path), 100.0, taus=taus, max_memory=560e6)
     rows = r.n[0] + 1
+elif mode in ("read", "pass"):
+    units = {"gyro_units": "rad/s", "accel_units": "m/s^2", "time_unit": "s"}
+    if mode == "read":
+        rows = len(imunoise.read(path, **units))
+    else:
+        rows = sum(v.shape[0] for _, v in chunk_source(path, rows=1 << 18, **units).timed())
+    r = None
 else:
+    units = {"parquet": {"gyro_units": "rad/s"},
+             "csv": {"gyro_units": "rad/s", "accel_units": "m/s^2", "time_unit": "s"}}
     if mode == "memory":
-        rec = imunoise.read(path, gyro_units="rad/s" if fmt == "parquet" else None)
+        rec = imunoise.read(path, **units.get(fmt, {}))
         rec.require_uniform("Allan analysis")
         r = imunoise.allan(rec.values, rec.rate, taus="octave")[0]
         rows = len(rec)
     else:
-        src = chunk_source(path, gyro_units="rad/s" if fmt == "parquet" else None, rows=1 << 18)
+        src = chunk_source(path, rows=1 << 18, **units.get(fmt, {}))
         r = imunoise.allan_stream(src, taus="octave")[0]
         rows = r.n[0] + 1
 dt = time.perf_counter() - t0
-print(json.dumps({"time": dt, "extra": rss("VmHWM:") - base, "adev": list(r.adev),
-                  "tau": list(r.tau), "rows": int(rows)}))
+print(json.dumps({"time": dt, "extra": rss("VmHWM:") - base, "rows": int(rows),
+                  "adev": [] if r is None else list(r.adev),
+                  "tau": [] if r is None else list(r.tau)}))
 """
 
 
@@ -152,23 +167,48 @@ def write_bag(path: Path, n: int) -> None:
             w.write(c, ns, ts.serialize_ros1(m, Imu.__msgtype__))
 
 
-WRITERS = {"npy": write_npy, "parquet": write_parquet, "bag": write_bag}
-NAMES = {"npy": "long.npy", "parquet": "long.parquet", "bag": "long.bag"}
+def write_csv(path: Path, n: int) -> None:
+    sys.path.insert(0, str(Path(__file__).parent))
+    from read import make_csv  # the same file as benchmarks/read.py's
+
+    make_csv(path, n)
+
+
+WRITERS = {"npy": write_npy, "parquet": write_parquet, "csv": write_csv, "bag": write_bag}
+NAMES = {"npy": "long.npy", "parquet": "long.parquet", "csv": "long.csv", "bag": "long.bag"}
+
+
+def report(label: str, rows: int, mem: dict, st: dict, names: tuple[str, str]) -> None:
+    for name, r in zip(names, (mem, st), strict=True):
+        print(
+            f"  {name:10} {r['time']:8.2f} s  {rows / r['time'] / 1e6:8.2f} Mrows/s  "
+            f"extra peak memory {r['extra'] / 1e6:7.0f} MB"
+        )
+    print(
+        f"  {label}: streaming throughput / in-memory: {mem['time'] / st['time']:.2f}; "
+        f"memory {st['extra'] / mem['extra']:.2f} of in-memory"
+    )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--formats", default="npy,parquet,bag")
+    ap.add_argument("--formats", default="npy,parquet,csv,bag")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--n", type=int, default=150_000_000)
     ap.add_argument("--parquet-n", type=int, default=30_000_000)
+    ap.add_argument("--csv-n", type=int, default=10_000_000)
     ap.add_argument("--bag-n", type=int, default=1_000_000)
     args = ap.parse_args()
-    sizes = {"npy": args.n, "parquet": args.parquet_n, "bag": args.bag_n}
+    sizes = {"npy": args.n, "parquet": args.parquet_n, "csv": args.csv_n, "bag": args.bag_n}
     for fmt in args.formats.split(","):
         with tempfile.TemporaryDirectory() as d:
             path = Path(d) / NAMES[fmt]
             WRITERS[fmt](path, sizes[fmt])
+            if fmt == "csv":
+                read = run(path, fmt, "read", args.repeat)
+                one = run(path, fmt, "pass", args.repeat)
+                print(f"[csv] {read['rows']:.3g} rows ({path.stat().st_size / 1e9:.2f} GB of text)")
+                report("read", read["rows"], read, one, ("read()", "one pass"))
             mem = run(path, fmt, "memory", args.repeat)
             st = run(path, fmt, "stream", args.repeat)
             disk = path.stat().st_size
@@ -179,15 +219,7 @@ def main() -> None:
             f"taus up to {st['tau'][-1]:g} s; max relative difference {agree:.1e}; "
             f"best of {args.repeat}"
         )
-        for name, r in (("in memory", mem), ("streaming", st)):
-            print(
-                f"  {name:10} {r['time']:8.2f} s  {rows / r['time'] / 1e6:8.2f} Mrows/s  "
-                f"extra peak memory {r['extra'] / 1e6:7.0f} MB"
-            )
-        print(
-            f"  streaming throughput / in-memory: {mem['time'] / st['time']:.2f}; "
-            f"memory {st['extra'] / mem['extra']:.2f} of in-memory"
-        )
+        report("analysis", rows, mem, st, ("in memory", "streaming"))
 
 
 if __name__ == "__main__":

@@ -329,23 +329,41 @@ def iter_columns(
 def _native_blocks(
     path: Path, layout: dict[str, Any], col_names: list[str], keep: list[int], block: int
 ) -> Iterator[np.ndarray[Any, Any]]:
-    data = np.memmap(path, dtype=np.uint8, mode="r")
+    """The core parser over ``block`` bytes read at a time into one buffer.
+
+    Read, not memory-mapped: a mapped file's pages count as the process's
+    memory as they are touched, so a stream over a map would hold the file.
+    The text after a block's last line end moves to the buffer's front and
+    is parsed with the next block; a line longer than the buffer doubles it.
+    """
     delim = None if layout["delim"] == " " else ord(layout["delim"])
-    pos, line, size = layout["offset"], layout["skip"] + 1, block
-    while pos < data.shape[0]:
-        whole = pos + size >= data.shape[0]
-        try:
-            values, used, lines = _core.parse_text(
-                data[pos : pos + size], len(col_names), delim, first_line=line, whole=whole
-            )
-        except TextParseError as e:
-            raise _parse_error(path, layout, col_names, e) from None
-        if used == 0:  # a line longer than the block: take more at once
-            size *= 2
-            continue
-        pos, line = pos + used, line + lines
-        if values.shape[1]:
-            yield values[keep]
+    buf = np.empty(block, dtype=np.uint8)
+    have, line, eof = 0, layout["skip"] + 1, False
+    with path.open("rb") as f:
+        f.seek(layout["offset"])
+        while True:
+            while not eof and have < buf.shape[0]:
+                got = f.readinto(memoryview(buf)[have:])
+                eof = not got
+                have += got or 0
+            if have == 0:
+                return
+            try:
+                values, used, lines = _core.parse_text(
+                    buf[:have], len(col_names), delim, first_line=line, whole=eof
+                )
+            except TextParseError as e:
+                raise _parse_error(path, layout, col_names, e) from None
+            if used == 0 and not eof:  # a line longer than the buffer
+                buf = np.concatenate([buf, np.empty_like(buf)])
+                continue
+            line += lines
+            buf[: have - used] = buf[used:have]
+            have -= used
+            if values.shape[1]:
+                yield values if len(keep) == values.shape[0] else values[keep]
+            if eof and have == 0:
+                return
 
 
 def _arrow_blocks(
