@@ -343,7 +343,7 @@ def _native_blocks(
         f.seek(layout["offset"])
         while True:
             while not eof and have < buf.shape[0]:
-                got = f.readinto(memoryview(buf)[have:])
+                got = f.readinto(buf.data[have:])
                 eof = not got
                 have += got or 0
             if have == 0:
