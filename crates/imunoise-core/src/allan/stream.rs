@@ -554,7 +554,7 @@ impl Sweep {
         let refresh = 4 * m;
         let take = |st: &mut Sliding, t: usize, slide: Option<f64>| {
             match slide {
-                Some(v) if t % refresh != 0 => st.window.add(v),
+                Some(v) if !t.is_multiple_of(refresh) => st.window.add(v),
                 _ => st.window = afresh(t),
             }
             let w = st.window.value();
