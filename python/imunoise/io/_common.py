@@ -455,10 +455,16 @@ def _adjacent(table: Table, picks: list[_Pick]) -> F64 | None:
     if base is None or base.ndim != 2 or idx != list(range(idx[0], idx[0] + len(idx))):
         return None
     cols = [table.arrays[i] for i in idx]
-    if any(not isinstance(c, np.ndarray) or c.base is not base for c in cols):
+    if base.shape != (len(table.arrays), first.shape[0]):
         return None
-    if base.shape[0] != len(table.arrays):
-        return None
+    for i, c in zip(idx, cols, strict=True):
+        # Row i of the block itself (numpy reports the owner as every view's base).
+        if (
+            not isinstance(c, np.ndarray)
+            or c.base is not base
+            or c.ctypes.data != base[i].ctypes.data
+        ):
+            return None
     view: F64 = base[idx[0] : idx[-1] + 1].T
     return view
 

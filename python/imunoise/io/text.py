@@ -286,15 +286,18 @@ def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndar
     """
     data = np.memmap(path, dtype=np.uint8, mode="r")
     delim = None if layout["delim"] == " " else ord(layout["delim"])
+    k = len(col_names)
     try:
-        values, _, _ = _core.parse_text(
-            data[layout["offset"] :], len(col_names), delim, first_line=layout["skip"] + 1
+        out, rows = _core.read_text(
+            data[layout["offset"] :], k, delim, first_line=layout["skip"] + 1
         )
     except TextParseError as e:
         raise _parse_error(path, layout, col_names, e) from None
     finally:
         del data
-    return values
+    if rows == out.shape[1]:
+        return out
+    return out.reshape(-1)[: k * rows].reshape(k, rows)  # blank lines: the columns moved up
 
 
 def iter_columns(

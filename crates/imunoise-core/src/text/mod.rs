@@ -91,63 +91,118 @@ pub fn parse(
     first_line: usize,
     whole: bool,
 ) -> Result<Parsed, Error> {
-    if layout.columns == 0 {
-        return Err(Error::InvalidParameter(
-            "a text table needs at least one column".into(),
-        ));
-    }
-    let end = if whole {
-        data.len()
-    } else {
-        memchr::memrchr(b'\n', data).map_or(0, |i| i + 1)
-    };
-    let data = &data[..end];
-    let bounds = piece_bounds(data, rayon::current_num_threads());
-    let pieces: Vec<&[u8]> = bounds.windows(2).map(|w| &data[w[0]..w[1]]).collect();
-    let counts: Vec<usize> = pieces.par_iter().map(|p| count_lines(p)).collect();
-    let lines: usize = counts.iter().sum();
-    let k = layout.columns;
+    let plan = Plan::new(data, whole);
     // Zeroed memory comes from the system lazily: no pass to clear it.
-    let mut values = vec![0.0; k * lines];
-    let mut slots: Vec<Vec<&mut [f64]>> =
-        (0..pieces.len()).map(|_| Vec::with_capacity(k)).collect();
-    if lines > 0 {
-        for column in values.chunks_mut(lines) {
-            let mut rest = column;
-            for (slot, &c) in slots.iter_mut().zip(&counts) {
-                let (head, tail) = rest.split_at_mut(c);
-                slot.push(head);
-                rest = tail;
-            }
+    let mut values = vec![0.0; layout.columns * plan.lines];
+    let rows = plan.parse_into(data, layout, first_line, &mut values)?;
+    values.truncate(layout.columns * rows);
+    Ok(Parsed {
+        rows,
+        values,
+        consumed: plan.consumed,
+        lines: plan.lines,
+    })
+}
+
+/// Where the pieces of a text are and how many lines each holds: the first
+/// half of [`parse`], so that a caller can allocate the output itself
+/// (`columns * lines` values; numpy's allocator asks for huge pages, which
+/// saves a page fault every 4 KiB of a large table).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Plan {
+    bounds: Vec<usize>,
+    counts: Vec<usize>,
+    /// Lines of the text, blank lines included: the most rows it can give.
+    pub lines: usize,
+    /// Bytes the plan covers (all, or up to the last line end).
+    pub consumed: usize,
+}
+
+impl Plan {
+    /// The plan of `data`: all of it with `whole`, else up to its last `\n`.
+    #[must_use]
+    pub fn new(data: &[u8], whole: bool) -> Plan {
+        let end = if whole {
+            data.len()
+        } else {
+            memchr::memrchr(b'\n', data).map_or(0, |i| i + 1)
+        };
+        let bounds = piece_bounds(&data[..end], rayon::current_num_threads());
+        let counts: Vec<usize> = bounds
+            .par_windows(2)
+            .map(|w| count_lines(&data[w[0]..w[1]]))
+            .collect();
+        Plan {
+            lines: counts.iter().sum(),
+            bounds,
+            counts,
+            consumed: end,
         }
     }
-    let mut starts = Vec::with_capacity(pieces.len());
-    let mut line = first_line;
-    for &c in &counts {
-        starts.push(line);
-        line += c;
+
+    /// Parse the planned text of `data` into `out` (`columns * lines`
+    /// values: column `j` at `out[j * lines..]`); the rows parsed. Blank
+    /// lines leave fewer rows than lines: then the columns are moved up to
+    /// be contiguous, column `j` at `out[j * rows..(j + 1) * rows]`.
+    pub fn parse_into(
+        &self,
+        data: &[u8],
+        layout: &Layout,
+        first_line: usize,
+        out: &mut [f64],
+    ) -> Result<usize, Error> {
+        let k = layout.columns;
+        if k == 0 {
+            return Err(Error::InvalidParameter(
+                "a text table needs at least one column".into(),
+            ));
+        }
+        if out.len() != k * self.lines || data.len() < self.consumed {
+            return Err(Error::Shape(format!(
+                "the output holds {} values, the plan needs {} ({k} columns of {} lines), \
+                 and the text {} bytes of {}",
+                out.len(),
+                k * self.lines,
+                self.lines,
+                data.len(),
+                self.consumed
+            )));
+        }
+        let pieces: Vec<&[u8]> = self.bounds.windows(2).map(|w| &data[w[0]..w[1]]).collect();
+        let mut slots: Vec<Vec<&mut [f64]>> =
+            (0..pieces.len()).map(|_| Vec::with_capacity(k)).collect();
+        if self.lines > 0 {
+            for column in out.chunks_mut(self.lines) {
+                let mut rest = column;
+                for (slot, &c) in slots.iter_mut().zip(&self.counts) {
+                    let (head, tail) = rest.split_at_mut(c);
+                    slot.push(head);
+                    rest = tail;
+                }
+            }
+        }
+        let mut starts = Vec::with_capacity(pieces.len());
+        let mut line = first_line;
+        for &c in &self.counts {
+            starts.push(line);
+            line += c;
+        }
+        let rows: Vec<Result<usize, Error>> = pieces
+            .par_iter()
+            .zip(slots.into_par_iter())
+            .zip(starts.par_iter())
+            .map(|((piece, mut cols), &start)| line::parse_piece(piece, layout, &mut cols, start))
+            .collect();
+        let mut per_piece = Vec::with_capacity(rows.len());
+        for r in rows {
+            per_piece.push(r?); // the first error in file order
+        }
+        let total: usize = per_piece.iter().sum();
+        if total < self.lines {
+            compact(out, self.lines, &self.counts, &per_piece);
+        }
+        Ok(total)
     }
-    let rows: Vec<Result<usize, Error>> = pieces
-        .par_iter()
-        .zip(slots.into_par_iter())
-        .zip(starts.par_iter())
-        .map(|((piece, mut cols), &start)| line::parse_piece(piece, layout, &mut cols, start))
-        .collect();
-    let mut per_piece = Vec::with_capacity(rows.len());
-    for r in rows {
-        per_piece.push(r?); // the first error in file order
-    }
-    let total: usize = per_piece.iter().sum();
-    if total < lines {
-        compact(&mut values, lines, &counts, &per_piece);
-    }
-    values.truncate(k * total);
-    Ok(Parsed {
-        rows: total,
-        values,
-        consumed: end,
-        lines,
-    })
 }
 
 /// Close the gaps that blank lines left: rows of piece `p` sit at

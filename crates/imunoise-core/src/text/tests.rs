@@ -199,3 +199,19 @@ fn empty_input_has_no_rows() {
     let out = parse(b"", &csv(2), 1, true).unwrap();
     assert_eq!((out.rows, out.lines, out.values.len()), (0, 0, 0));
 }
+
+#[test]
+fn a_plan_parses_into_the_callers_buffer() {
+    let data = b"1,2\n\n3,4\n5,6";
+    let plan = super::Plan::new(data, true);
+    assert_eq!((plan.lines, plan.consumed), (4, data.len()));
+    let mut out = vec![f64::NAN; 2 * plan.lines];
+    let rows = plan.parse_into(data, &csv(2), 1, &mut out).unwrap();
+    assert_eq!(rows, 3);
+    assert_eq!(&out[..6], &[1.0, 3.0, 5.0, 2.0, 4.0, 6.0]);
+    let mut short = vec![0.0; 3];
+    assert!(matches!(
+        plan.parse_into(data, &csv(2), 1, &mut short),
+        Err(Error::Shape(_))
+    ));
+}
