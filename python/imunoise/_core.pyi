@@ -30,20 +30,13 @@ def edf_greenhall(
     alpha: int, d: int, m: int, n_phase: int, overlapping: bool, modified: bool
 ) -> float | None: ...
 def allan_kinds() -> list[str]: ...
-def read_text(
-    data: npt.NDArray[np.uint8],
-    columns: int,
-    delimiter: int | None = None,
-    first_line: int = 1,
-) -> tuple[npt.NDArray[np.float64], int]: ...
 def parse_text(
     data: npt.NDArray[np.uint8],
     columns: int,
     delimiter: int | None = None,
-    trailing: bool = False,
     first_line: int = 1,
     whole: bool = True,
-) -> tuple[npt.NDArray[np.float64], int, int]: ...
+) -> tuple[npt.NDArray[np.float64], int, int, int]: ...
 def simulate(
     rate: float,
     samples: int,

@@ -225,7 +225,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<stream::AllanStream>()?;
     m.add_function(wrap_pyfunction!(text::parse_text, m)?)?;
-    m.add_function(wrap_pyfunction!(text::read_text, m)?)?;
     filters::register(m)?;
     noise::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

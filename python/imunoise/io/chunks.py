@@ -179,7 +179,13 @@ class ChunkSource:
             if timed:
                 t = block[0] if self.time_factor == 1.0 else block[0] * self.time_factor
                 raw = block[1:]
-            values = np.empty((raw[0].shape[0], len(raw)), dtype=np.float64)
+            if all(f in (None, 1.0) for f in self.factors):
+                view = _rows_view(raw)
+                if view is not None:  # SI already, and adjacent rows of one block: no copy
+                    yield t, view
+                    continue
+            # Column-major: each channel written (and later read) contiguously.
+            values = np.empty((raw[0].shape[0], len(raw)), dtype=np.float64, order="F")
             for j, (col, factor) in enumerate(zip(raw, self.factors, strict=True)):
                 if factor is None:
                     values[:, j] = col
@@ -190,6 +196,25 @@ class ChunkSource:
     def __call__(self) -> Iterator[F64]:
         """The ``(r, k)`` SI chunks, from the start (what :func:`imunoise.allan_stream` takes)."""
         return (v for _, v in self.timed())
+
+
+def _rows_view(raw: Sequence[F64]) -> F64 | None:
+    """``raw`` as one (r, k) column-major view, when they are adjacent rows of one 2-D array.
+
+    The text parser hands out a ``(columns, rows)`` block; its rows ``t, gx,
+    ..., az`` are the channels, so ``block[1:7].T`` is the chunk, uncopied.
+    """
+    base = raw[0].base if raw else None
+    if not isinstance(base, np.ndarray) or base.ndim != 2 or base.shape[1] != raw[0].shape[0]:
+        return None
+    i0, rem = divmod(raw[0].ctypes.data - base.ctypes.data, base.strides[0])
+    if rem or not 0 <= i0 <= base.shape[0] - len(raw):
+        return None
+    for j, r in enumerate(raw):
+        if r.base is not base or r.ctypes.data != base[i0 + j].ctypes.data:
+            return None
+    view: F64 = base[i0 : i0 + len(raw)].T
+    return view
 
 
 def _gather(blocks: Iterator[list[F64]], width: int) -> list[F64 | Chunked]:

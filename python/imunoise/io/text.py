@@ -286,17 +286,22 @@ def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndar
     """
     data = np.memmap(path, dtype=np.uint8, mode="r")
     delim = None if layout["delim"] == " " else ord(layout["delim"])
-    k = len(col_names)
     try:
-        out, rows = _core.read_text(
-            data[layout["offset"] :], k, delim, first_line=layout["skip"] + 1
+        out, rows, _, _ = _core.parse_text(
+            data[layout["offset"] :], len(col_names), delim, first_line=layout["skip"] + 1
         )
     except TextParseError as e:
         raise _parse_error(path, layout, col_names, e) from None
     finally:
         del data
+    return _rows(out, rows)
+
+
+def _rows(out: np.ndarray[Any, Any], rows: int) -> np.ndarray[Any, Any]:
+    """The ``(columns, rows)`` table in the parser's ``(columns, lines)`` output."""
     if rows == out.shape[1]:
         return out
+    k = out.shape[0]
     return out.reshape(-1)[: k * rows].reshape(k, rows)  # blank lines: the columns moved up
 
 
@@ -352,7 +357,7 @@ def _native_blocks(
             if have == 0:
                 return
             try:
-                values, used, lines = _core.parse_text(
+                out, rows, used, lines = _core.parse_text(
                     buf[:have], len(col_names), delim, first_line=line, whole=eof
                 )
             except TextParseError as e:
@@ -363,7 +368,8 @@ def _native_blocks(
             line += lines
             buf[: have - used] = buf[used:have]
             have -= used
-            if values.shape[1]:
+            if rows:
+                values = _rows(out, rows)
                 yield values if len(keep) == values.shape[0] else values[keep]
             if eof and have == 0:
                 return
