@@ -281,8 +281,8 @@ def _parse_error(path: Path, layout: dict[str, Any], col_names: list[str], e: An
 def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndarray[Any, Any]:
     """Every column, ``(columns, rows)`` float64, parsed by the core on all cores.
 
-    The file is memory-mapped (read-only: never modified, and its pages are
-    the system's cache, not this process's memory).
+    The file is memory-mapped read-only (never modified); its pages are the
+    system's file cache, shared, and let go with the map when parsing ends.
     """
     data = np.memmap(path, dtype=np.uint8, mode="r")
     delim = None if layout["delim"] == " " else ord(layout["delim"])
