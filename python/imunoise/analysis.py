@@ -18,8 +18,10 @@ the IEEE 952 terms (:func:`imunoise.identify`). The result, an
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -282,13 +284,26 @@ def identified(
     seed: int,
     on_step: Callable[[str, int, int], None] | None = None,
 ) -> dict[str, ChannelAnalysis]:
-    """Each channel's noise model identified from its Allan deviation ``per[j]``."""
+    """Each channel's noise model identified from its Allan deviation ``per[j]``.
+
+    The channels are identified on a pool of threads, one a core: the
+    bootstrap's chi-squared quantiles (scipy ufuncs) and the core's fits
+    both release the GIL. Each channel's bootstrap is seeded by ``seed``
+    alone, so the results are those of a loop, in any order.
+    """
     steps = 1 + len(names)
     channels = {}
-    for j, name in enumerate(names):
-        if on_step:
-            on_step(f"noise terms of {name}", 1 + j, steps)
-        model = identify(per[j], method, sensor=sensors[j], ci=ci, seed=seed)
+    with ThreadPoolExecutor(max_workers=min(len(names), os.cpu_count() or 1) or 1) as pool:
+        futures = [
+            pool.submit(identify, per[j], method, sensor=sensors[j], ci=ci, seed=seed)
+            for j in range(len(names))
+        ]
+        models = []
+        for j, (name, fut) in enumerate(zip(names, futures, strict=True)):
+            if on_step:
+                on_step(f"noise terms of {name}", 1 + j, steps)
+            models.append(fut.result())
+    for j, (name, model) in enumerate(zip(names, models, strict=True)):
         channels[name] = ChannelAnalysis(
             name=name,
             sensor=sensors[j],
