@@ -11,6 +11,7 @@ import pytest
 import imunoise
 from imunoise.errors import (
     GuessWarning,
+    InvalidParameterError,
     MissingDataError,
     ReadError,
     TimestampError,
@@ -281,3 +282,12 @@ def test_filtered_columns_beside_the_raw_ones_are_left_out(tmp_path: Path) -> No
     assert any("gx_kf, gx_pf" in n for n in rec.notes)
     picked = imunoise.read(f, gyro_units="rad/s", columns={"time": "t", "gx": "gx_pf"})
     assert picked["gx"].tolist() == [3.0, 6.0, 9.0]
+
+
+def test_two_columns_read_as_one_channel_without_an_exact_name_are_refused(
+    tmp_path: Path,
+) -> None:
+    f = tmp_path / "two_gyros.csv"
+    f.write_text("t,gyro_x,omega_x\n0,1,2\n0.01,4,5\n0.02,7,8\n")
+    with pytest.raises(InvalidParameterError, match=r"gx given to more than one column"):
+        imunoise.read(f, gyro_units="rad/s")

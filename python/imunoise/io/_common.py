@@ -337,16 +337,14 @@ def _one_per_name(
 
     A log written by ``imunoise denoise`` holds ``gx`` beside ``gx_kf`` and
     ``gx_pf``, all recognised as gx: the column named exactly like the
-    channel (else the first) is the channel.
+    channel is the channel. Where no column is named exactly so (``gyro_x``
+    beside ``omega_x``), all are kept, and the reader refuses the clash,
+    asking for ``columns=``.
     """
-    keep: dict[str, tuple[int, str, Kind, str | None]] = {}
-    for d in described:
-        name = d[1]
-        if name not in keep or table.names[d[0]].strip().lower() == name:
-            keep[name] = d
-    kept = {d[0] for d in keep.values()}
-    twins = [table.names[d[0]] for d in described if d[0] not in kept]
-    return [d for d in described if d[0] in kept], twins
+    exact = {d[1]: d[0] for d in described if table.names[d[0]].strip().lower() == d[1]}
+    kept = [d for d in described if exact.get(d[1], d[0]) == d[0]]
+    twins = [table.names[d[0]] for d in described if exact.get(d[1], d[0]) != d[0]]
+    return kept, twins
 
 
 def _pick(table: Table, columns: Any) -> tuple[int | None, list[_Pick], list[str]]:
