@@ -30,7 +30,7 @@ from imunoise.recording import FILLS, Channel, Recording, analyse_timing, fill_s
 from imunoise.units import Kind, Unit, guess_unit, parse_unit, si_unit
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Mapping
+    from collections.abc import Callable, Mapping, Sequence
 
 __all__ = [
     "TIME_UNITS",
@@ -438,32 +438,29 @@ def _units(
     return units
 
 
-def _adjacent(table: Table, picks: list[_Pick]) -> F64 | None:
-    """The picked columns as one (n, k) view, when they are adjacent rows of one owned block.
+def adjacent_rows(cols: Sequence[Any]) -> F64 | None:
+    """``cols`` as one (n, k) column-major view, when they are adjacent rows of one 2-D array.
 
-    A text log parsed by the core is one ``(columns, n)`` block; when the
-    channels are consecutive columns of it (``t, gx, ..., az``), its rows
-    ``.T`` are the channels, column-major, with no copy.
+    The core's text parser gives one ``(columns, n)`` block; when the
+    channels are consecutive columns of the file (``t, gx, ..., az``), the
+    block's rows ``.T`` are the channels, with no copy. None otherwise.
     """
-    if not table.owned or not picks:
+    if not cols or not isinstance(cols[0], np.ndarray):
         return None
-    first = table.arrays[picks[0].index]
-    base = first.base if isinstance(first, np.ndarray) else None
-    idx = [p.index for p in picks]
-    if base is None or base.ndim != 2 or idx != list(range(idx[0], idx[0] + len(idx))):
+    first = cols[0]
+    base = first.base
+    if not isinstance(base, np.ndarray) or base.ndim != 2 or base.shape[1] != first.shape[0]:
         return None
-    cols = [table.arrays[i] for i in idx]
-    if base.shape != (len(table.arrays), first.shape[0]):
+    i0, rem = divmod(first.ctypes.data - base.ctypes.data, base.strides[0])
+    if rem or not 0 <= i0 <= base.shape[0] - len(cols):
         return None
-    for i, c in zip(idx, cols, strict=True):
-        # Row i of the block itself (numpy reports the owner as every view's base).
-        if (
-            not isinstance(c, np.ndarray)
-            or c.base is not base
-            or c.ctypes.data != base[i].ctypes.data
-        ):
+    for j, c in enumerate(cols):
+        # Row i0 + j of the block itself (numpy reports the owner as every view's base).
+        if not isinstance(c, np.ndarray) or c.base is not base:
             return None
-    view: F64 = base[idx[0] : idx[-1] + 1].T
+        if c.ctypes.data != base[i0 + j].ctypes.data:
+            return None
+    view: F64 = base[i0 : i0 + len(cols)].T
     return view
 
 
@@ -472,7 +469,8 @@ def _values(
 ) -> tuple[F64, list[Channel]]:
     """The (n, k) SI samples and their channels."""
     n = table.arrays[0].shape[0]
-    values = _adjacent(table, picks)
+    # The reader's own block (not a caller's array): its rows may become the values.
+    values = adjacent_rows([table.arrays[p.index] for p in picks]) if table.owned else None
     in_place = values is not None
     if values is None:
         values = np.empty((n, len(picks)), dtype=np.float64, order="F")  # channels contiguous

@@ -76,6 +76,7 @@ from imunoise.io._common import (
     _time_factor,
     _units,
     _values,
+    adjacent_rows,
     table_from_variables,
 )
 from imunoise.units import parse_unit
@@ -180,7 +181,7 @@ class ChunkSource:
                 t = block[0] if self.time_factor == 1.0 else block[0] * self.time_factor
                 raw = block[1:]
             if all(f in (None, 1.0) for f in self.factors):
-                view = _rows_view(raw)
+                view = adjacent_rows(raw)
                 if view is not None:  # SI already, and adjacent rows of one block: no copy
                     yield t, view
                     continue
@@ -196,25 +197,6 @@ class ChunkSource:
     def __call__(self) -> Iterator[F64]:
         """The ``(r, k)`` SI chunks, from the start (what :func:`imunoise.allan_stream` takes)."""
         return (v for _, v in self.timed())
-
-
-def _rows_view(raw: Sequence[F64]) -> F64 | None:
-    """``raw`` as one (r, k) column-major view, when they are adjacent rows of one 2-D array.
-
-    The text parser hands out a ``(columns, rows)`` block; its rows ``t, gx,
-    ..., az`` are the channels, so ``block[1:7].T`` is the chunk, uncopied.
-    """
-    base = raw[0].base if raw else None
-    if not isinstance(base, np.ndarray) or base.ndim != 2 or base.shape[1] != raw[0].shape[0]:
-        return None
-    i0, rem = divmod(raw[0].ctypes.data - base.ctypes.data, base.strides[0])
-    if rem or not 0 <= i0 <= base.shape[0] - len(raw):
-        return None
-    for j, r in enumerate(raw):
-        if r.base is not base or r.ctypes.data != base[i0 + j].ctypes.data:
-            return None
-    view: F64 = base[i0 : i0 + len(raw)].T
-    return view
 
 
 def _gather(blocks: Iterator[list[F64]], width: int) -> list[F64 | Chunked]:
@@ -509,7 +491,7 @@ def _text(path: Path, rows: int) -> _Plan:
     from imunoise.io import text  # noqa: PLC0415
 
     layout = text.sniff(path)
-    width = len([c for c in text._col_names(layout) if not c.startswith("__")])  # noqa: SLF001
+    width = len(text.kept(layout))
     # About ``rows`` rows of text a block (16 bytes a field), at least 4 MiB.
     size = max(1 << 22, rows * 16 * width)
 

@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     from collections.abc import Iterator
     from pathlib import Path
 
-__all__ = ["iter_columns", "read_table", "sniff", "table_of"]
+__all__ = ["iter_columns", "kept", "read_table", "sniff", "table_of"]
 
 _SAMPLE = 65536
 _NULLS = ["", "nan", "NaN", "NAN", "NA", "N/A", "null", "NULL", "None", "-nan"]
@@ -253,6 +253,16 @@ def _arrow_error(path: Path, layout: dict[str, Any], col_names: list[str], msg: 
     return ReadError(f"{path}: not a readable table ({msg.splitlines()[0]})")
 
 
+def kept(layout: dict[str, Any]) -> list[int]:
+    """Indices of the fields read as columns: all but the empty ones named ``__...``."""
+    return [j for j, c in enumerate(_col_names(layout)) if not c.startswith("__")]
+
+
+def _delimiter(layout: dict[str, Any]) -> int | None:
+    """The delimiter as the core parser takes it: a byte, or None for runs of blanks."""
+    return None if layout["delim"] == " " else ord(layout["delim"])
+
+
 def _col_names(layout: dict[str, Any]) -> list[str]:
     """A name for every field of a line: the header's, or ``column j``."""
     names = layout["names"]
@@ -285,10 +295,12 @@ def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndar
     system's file cache, shared, and let go with the map when parsing ends.
     """
     data = np.memmap(path, dtype=np.uint8, mode="r")
-    delim = None if layout["delim"] == " " else ord(layout["delim"])
     try:
         out, rows, _, _ = _core.parse_text(
-            data[layout["offset"] :], len(col_names), delim, first_line=layout["skip"] + 1
+            data[layout["offset"] :],
+            len(col_names),
+            _delimiter(layout),
+            first_line=layout["skip"] + 1,
         )
     except TextParseError as e:
         raise _parse_error(path, layout, col_names, e) from None
@@ -327,7 +339,7 @@ def iter_columns(
     """
     layout = sniff(path) if layout is None else layout
     col_names = _col_names(layout)
-    keep = [j for j, c in enumerate(col_names) if not c.startswith("__")]
+    keep = kept(layout)
     names = [col_names[j] for j in keep]
     if layout["quotes"]:
         return names, _arrow_blocks(path, layout, col_names, keep, block)
@@ -344,7 +356,7 @@ def _native_blocks(
     The text after a block's last line end moves to the buffer's front and
     is parsed with the next block; a line longer than the buffer doubles it.
     """
-    delim = None if layout["delim"] == " " else ord(layout["delim"])
+    delim = _delimiter(layout)
     buf = np.empty(block, dtype=np.uint8)
     have, line, eof = 0, layout["skip"] + 1, False
     with path.open("rb") as f:
@@ -429,7 +441,7 @@ def read_table(path: Path) -> Table:
     layout = sniff(path)
     names = layout["names"]
     col_names = _col_names(layout)
-    keep = [j for j, c in enumerate(col_names) if not c.startswith("__")]
+    keep = kept(layout)
     arrays: list[np.ndarray[Any, Any] | Chunked]
     if layout["quotes"]:
         columns = _arrow(path, layout, col_names)
@@ -455,7 +467,8 @@ def table_of(
     own (``owned``).
     """
     names = layout["names"]
-    include = [c for c in _col_names(layout) if not c.startswith("__")]
+    col_names = _col_names(layout)
+    include = [col_names[j] for j in kept(layout)]
     units = {n: u for n, u in layout["units"].items() if n in include}
     skip = layout["skip"]
     out = Table(

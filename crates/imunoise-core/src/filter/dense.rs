@@ -71,26 +71,32 @@ pub fn asymmetry(a: &[f64], n: usize) -> f64 {
     worst / scale
 }
 
+/// `a[i][j] - sum_{t < j} L[i][t] L[j][t]`: what column `j` of a Cholesky
+/// factor still has to account for at row `i` (`i >= j`), summed in the
+/// order the factorisations below always used.
+#[inline]
+fn residual(a: &[f64], l: &[f64], n: usize, i: usize, j: usize) -> f64 {
+    let mut s = a[i * n + j];
+    for t in 0..j {
+        s -= l[i * n + t] * l[j * n + t];
+    }
+    s
+}
+
 /// Lower Cholesky factor `L` (`a = L L'`) of a symmetric positive definite
 /// `n x n` matrix into `l` (its upper triangle zeroed). `false` when a pivot
 /// is not positive and finite: `a` is not positive definite.
 pub fn cholesky(a: &[f64], n: usize, l: &mut [f64]) -> bool {
     l[..n * n].fill(0.0);
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for t in 0..j {
-            d -= l[j * n + t] * l[j * n + t];
-        }
+        let d = residual(a, l, n, j, j);
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
         let djj = d.sqrt();
         l[j * n + j] = djj;
         for i in (j + 1)..n {
-            let mut s = a[i * n + j];
-            for t in 0..j {
-                s -= l[i * n + t] * l[j * n + t];
-            }
+            let s = residual(a, l, n, i, j);
             l[i * n + j] = s / djj;
         }
     }
@@ -109,20 +115,14 @@ pub fn psd_factor(a: &[f64], n: usize, l: &mut [f64]) -> bool {
     let tol = 1e-12 * scale;
     l[..n * n].fill(0.0);
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for t in 0..j {
-            d -= l[j * n + t] * l[j * n + t];
-        }
+        let d = residual(a, l, n, j, j);
         if !d.is_finite() || d < -1e-10 * scale {
             return false;
         }
         if d <= tol {
             // A zero pivot: the rest of the column must vanish too.
             for i in (j + 1)..n {
-                let mut s = a[i * n + j];
-                for t in 0..j {
-                    s -= l[i * n + t] * l[j * n + t];
-                }
+                let s = residual(a, l, n, i, j);
                 if s.abs() > 1e-6 * scale {
                     return false;
                 }
@@ -132,10 +132,7 @@ pub fn psd_factor(a: &[f64], n: usize, l: &mut [f64]) -> bool {
         let djj = d.sqrt();
         l[j * n + j] = djj;
         for i in (j + 1)..n {
-            let mut s = a[i * n + j];
-            for t in 0..j {
-                s -= l[i * n + t] * l[j * n + t];
-            }
+            let s = residual(a, l, n, i, j);
             l[i * n + j] = s / djj;
         }
     }
