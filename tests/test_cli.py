@@ -117,3 +117,37 @@ def test_json_is_not_half_written(tmp_path: Path) -> None:
     assert main(["allan", str(tmp_path / "none.csv"), "--rate", "1", "--json", str(out)]) == 2
     assert out.read_text() == "old"
     assert not list(tmp_path.glob(".r.json.*"))
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["demo", "--out", "{file}"], "is a file, not a folder; give a folder path"),
+        (["paper", "--out", "{file}/sub"], "is a file, so"),
+        (["analyze", "x.csv", "--out", "{file}"], "is a file, not a folder"),
+        (["denoise", "x.csv", "--filter", "kf", "--out", "{dir}"], "is a folder; give a file path"),
+    ],
+)
+def test_output_paths_are_checked_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
+    f = tmp_path / "taken"
+    f.write_text("keep me")
+    argv = [a.format(file=f, dir=tmp_path) for a in args]
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
+    assert f.read_text() == "keep me"
+
+
+def test_writing_under_a_file_says_so(tmp_path: Path) -> None:
+    from imunoise.errors import InvalidParameterError
+    from imunoise.report.files import write_text
+
+    f = tmp_path / "taken"
+    f.write_text("")
+    with pytest.raises(InvalidParameterError, match=r"is a file, not a folder"):
+        write_text(f / "report.md", "x")

@@ -78,6 +78,7 @@ def test_python_tour_runs() -> None:
         "imunoise.paper",
         "imunoise.report.compare_plots",
         "imunoise.cli.denoise_cmd",
+        "imunoise.cli.paths",
         "imunoise.dynamic",
         "imunoise.report.paper_report",
         "imunoise.io.chunks",

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from imunoise.analysis import Analysis
+from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import GuessWarning, InvalidParameterError
 from imunoise.file_analysis import AnalyzeOptions, LogData, analyze_data, log_data
@@ -58,7 +59,7 @@ def add_parser(sub: Any) -> None:
         default=1.0,
         help="factor to inflate the Kalibr values by (default 1: none)",
     )
-    p.add_argument("--out", type=Path, help="write the report (HTML, Markdown, plots) here")
+    p.add_argument("--out", type=out_dir, help="write the report (HTML, Markdown, plots) here")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated gyro and bootstrap")
     p.add_argument(
         "--stream",

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any
 
 from imunoise.batch import connect, expand, run_batch, write_summary
 from imunoise.cli.analyze_cmd import add_analysis_options
+from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options
 from imunoise.errors import InvalidParameterError
 from imunoise.file_analysis import AnalyzeOptions
@@ -40,7 +40,7 @@ def add_parser(sub: Any) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("files", nargs="+", metavar="FILES", help="logs or globs ('units/*/imu.bag')")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--out", type=out_dir, required=True, help="output folder")
     add_reader_options(p)
     add_analysis_options(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap intervals")

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.compare import FILTERS, MODELS, ChannelComparison, compare_channel
 from imunoise.errors import ImunoiseError, InvalidParameterError
@@ -54,7 +55,7 @@ def add_parser(sub: Any) -> None:
     add_reader_options(p)
     add_compare_options(p)
     p.add_argument("--json", type=Path, help="write every figure as JSON here")
-    p.add_argument("--out", type=Path, help="write plots and a Markdown table into this folder")
+    p.add_argument("--out", type=out_dir, help="write plots and a Markdown table into this folder")
     p.set_defaults(run=run)
 
 

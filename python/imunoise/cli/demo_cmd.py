@@ -16,8 +16,9 @@ Equivalent to ``imunoise analyze && imunoise paper --out imunoise-demo``.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
+
+from imunoise.cli.paths import out_dir
 
 __all__ = ["add_parser", "run"]
 
@@ -30,7 +31,7 @@ def add_parser(sub: Any) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--out", type=Path, default=Path("imunoise-demo"), help="report folder")
+    p.add_argument("--out", type=out_dir, default="imunoise-demo", help="report folder")
     p.set_defaults(run=run)
 
 

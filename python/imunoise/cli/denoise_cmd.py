@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from imunoise import timeseries
+from imunoise.cli.paths import out_file
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import ImunoiseError, InvalidParameterError, ShapeError
 from imunoise.filters import AdaptiveKalmanFilter, FilterResult, KalmanFilter, ParticleFilter
@@ -104,7 +105,9 @@ def add_parser(sub: Any) -> None:
         default="ar1",
         help="ar1 (ML AR(1) + noise, default), auto (AR order by PACF), or a JSON file",
     )
-    p.add_argument("--out", type=Path, required=True, help="output file: .csv, .npy or .parquet")
+    p.add_argument(
+        "--out", type=out_file, required=True, help="output file: .csv, .npy or .parquet"
+    )
     p.set_defaults(run=run)
 
 

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from imunoise import diagnostics, preprocess, timeseries
+from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import ImunoiseError, InvalidParameterError
 from imunoise.report.files import write_json, write_text
@@ -112,7 +113,7 @@ def add_parser(sub: Any) -> None:
         help="samples used by ADF/KPSS, the ARMA search and the ML fit (50000; 0: all)",
     )
     p.add_argument("--json", type=Path, help="write every figure as JSON here")
-    p.add_argument("--out", type=Path, help="write a report with plots into this folder")
+    p.add_argument("--out", type=out_dir, help="write a report with plots into this folder")
     p.set_defaults(run=run)
 
 

@@ -35,6 +35,7 @@ import numpy as np
 
 from imunoise import dynamic, paper
 from imunoise.cli.compare_cmd import check_options, format_table, write_outputs
+from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.compare import ChannelComparison
 from imunoise.errors import ImunoiseError, InputError, InvalidParameterError, TooShortError
@@ -66,7 +67,7 @@ def add_parser(sub: Any) -> None:
         default="10,30,100,300,1000,3000",
         help="particle counts of the sweep (comma-separated)",
     )
-    p.add_argument("--out", type=Path, default=Path("imunoise-paper"), help="report folder")
+    p.add_argument("--out", type=out_dir, default="imunoise-paper", help="report folder")
     p.set_defaults(run=run)
 
 

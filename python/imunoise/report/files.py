@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from imunoise.errors import InvalidParameterError
+
 __all__ = ["write_json", "write_text"]
 
 
@@ -19,7 +21,13 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
     over the target (atomic on POSIX and Windows).
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InvalidParameterError(
+            f"cannot write {target}: a part of {target.parent} is a file, not a folder; "
+            "give another output path"
+        ) from None
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
