@@ -110,7 +110,7 @@ fn noise_exponents(x: &[f64], ms: &[usize], opts: &Options) -> Vec<i32> {
     let lowest = 2 - 2 * d;
     let raw: Vec<Option<i32>> = match opts.noise {
         NoiseChoice::Fixed(a) => vec![Some(a); ms.len()],
-        NoiseChoice::Auto => ms.par_iter().map(|&m| noise_id::identify(x, m)).collect(),
+        NoiseChoice::Auto => noise_id::identify_many(x, ms),
     };
     let mut last = 0;
     raw.into_iter()
