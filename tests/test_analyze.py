@@ -106,6 +106,49 @@ def test_moving_log_is_refused_unless_asked() -> None:
     assert any("gz moves" in n for n in a.notes)
 
 
+@pytest.mark.parametrize("layout", ["C", "F", "strided"])
+def test_column_summary_matches_numpy(layout: str) -> None:
+    # The core's one pass: means, extremes, first non-finite, 1 s averages.
+    rng = np.random.default_rng(4)
+    base = 1e3 + rng.standard_normal((12_345, 8))
+    v = {"C": base, "F": np.asfortranarray(base), "strided": base[:, ::2]}[layout]
+    means, low, high, bad, windows = imunoise._core.column_summary(v, 100)
+    # Compensated: as good as the exactly rounded sum (numpy's along axis 0
+    # of a C array is a plain running sum, a few ulp off).
+    exact = [math.fsum(v[:, j]) / v.shape[0] for j in range(v.shape[1])]
+    np.testing.assert_allclose(means, exact, rtol=2e-16)
+    np.testing.assert_array_equal(low, v.min(axis=0))
+    np.testing.assert_array_equal(high, v.max(axis=0))
+    assert (bad == -1).all()
+    want = v[:12_300].reshape(123, 100, -1).mean(axis=1)
+    np.testing.assert_allclose(windows, want, rtol=1e-14)
+    v = v.copy()
+    v[7000, 1], v[9000, 1], v[50, 2] = np.nan, np.inf, -np.inf
+    bad = imunoise._core.column_summary(v, 100)[3]
+    assert bad[1] == 7000 and bad[2] == 50 and bad[0] == -1
+
+
+def test_first_bad_sample_is_named() -> None:
+    g = imunoise.simulate(600.0, 100.0, arw=1e-4, seed=2, channels=3)
+    g[900, 2], g[400, 1] = np.inf, np.nan
+    with pytest.raises(InputError, match=r"channel gy: sample 400 is nan"):
+        analyze(g, 100.0, names=["gx", "gy", "gz"], sensors=["gyro"] * 3)
+
+
+def test_offset_is_removed_in_the_core() -> None:
+    # analyze() hands the samples in uncentred; the core's phase removes the
+    # mean, so a 10 deg/s offset changes neither the deviation nor the terms.
+    g = imunoise.simulate(1800.0, 100.0, arw=1e-4, bias_instability=1e-5, seed=5, channels=2)
+    names, kinds = ["gx", "gy"], ["gyro"] * 2
+    a = analyze(g, 100.0, names=names, sensors=kinds)
+    b = analyze(g + 10 * DEG, 100.0, names=names, sensors=kinds)
+    for k in names:
+        np.testing.assert_allclose(b.channels[k].allan.adev, a.channels[k].allan.adev, rtol=1e-9)
+        assert b.channels[k].mean == pytest.approx(a.channels[k].mean + 10 * DEG, rel=1e-12)
+        na, nb = a.channels[k].model.terms["N"].value, b.channels[k].model.terms["N"].value
+        assert nb == pytest.approx(na, rel=1e-9)
+
+
 def test_constant_channel_is_refused() -> None:
     g = imunoise.simulate(600.0, 100.0, arw=1e-4, seed=2, channels=2)
     g[:, 1] = 0.05

@@ -30,6 +30,15 @@ def edf_greenhall(
     alpha: int, d: int, m: int, n_phase: int, overlapping: bool, modified: bool
 ) -> float | None: ...
 def allan_kinds() -> list[str]: ...
+def column_summary(
+    data: npt.NDArray[np.float64], window: int
+) -> tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+]: ...
 def parse_text(
     data: npt.NDArray[np.uint8],
     columns: int,

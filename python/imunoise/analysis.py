@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from imunoise import __version__
+from imunoise import __version__, _core
 from imunoise.allan import AllanResult, allan
 from imunoise.errors import InputError, InvalidParameterError, ShapeError
 from imunoise.noise import NoiseModel, identify
@@ -111,12 +111,19 @@ def static_check(
     A 1 s average of a gyro axis more than 5 deg/s from the axis median, or
     an accelerometer axis more than 0.5 m/s^2 from its median, counts as
     motion; a log with more than 1 % of such windows is moving.
+    ``values``: ``(n_samples, n_channels)``, SI.
     """
-    win = max(1, round(rate))
-    n = values.shape[0] // win
-    if n < 2:
-        return []
-    return static_check_means(values[: n * win].reshape(n, win, -1).mean(axis=1), sensors, names)
+    v = np.asarray(values, dtype=np.float64)
+    windows = _core.column_summary(v if v.ndim == 2 else v[:, None], _window(rate))[4]
+    return static_check_means(windows, sensors, names)
+
+
+def _window(rate: float) -> int:
+    """Samples of the static check's 1 s averages at ``rate`` Hz.
+
+    1 for a rate that is not finite: :func:`imunoise.allan` then refuses it by name.
+    """
+    return max(1, round(rate)) if math.isfinite(rate) else 1
 
 
 def static_check_means(
@@ -151,8 +158,14 @@ def _validated(
     names: Sequence[str],
     sensors: Sequence[str],
     units: Sequence[str] | None,
-) -> tuple[npt.NDArray[np.float64], list[str]]:
-    """(values as (n, k) float64, units), or the reason they cannot be analysed."""
+    window: int,
+) -> tuple[npt.NDArray[np.float64], list[str], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """(values as (n, k) float64, units, means (k,), ``window``-sample means), or the reason.
+
+    One pass of the core over every channel (``_core.column_summary``)
+    gives the means, the extremes for the constant check, the first
+    non-finite sample and the static check's window averages.
+    """
     v = np.asarray(values, dtype=np.float64)
     if v.ndim == 1:
         v = v[:, None]
@@ -167,15 +180,18 @@ def _validated(
     unit_list = (
         list(units) if units is not None else ["rad/s" if s == "gyro" else "m/s^2" for s in sensors]
     )
-    finite = np.isfinite(v)
-    if not finite.all():
-        i, j = np.argwhere(~finite)[0]
+    means, low, high, bad, windows = _core.column_summary(v, window)
+    if (bad >= 0).any():
+        # The earliest bad sample, the leftmost channel among equals.
+        j = int(np.argmin(np.where(bad >= 0, bad, np.iinfo(np.int64).max)))
+        i = int(bad[j])
         raise InputError(
             f"channel {names[j]}: sample {i} is {v[i, j]}; mend the log first "
             "(--fill interpolate or drop)"
         )
-    refuse_constant(v.max(axis=0) - v.min(axis=0), v[0], names, unit_list)
-    return v, unit_list
+    if v.shape[0]:
+        refuse_constant(high - low, v[0], names, unit_list)
+    return v, unit_list, means, windows
 
 
 def refuse_constant(
@@ -244,13 +260,14 @@ def analyze(
         A channel is constant (a quantized, dead or saturated axis).
 
     """
-    v, unit_list = _validated(values, names, sensors, units)
-    notes = motion_notes(static_check(v, rate, sensors, names), allow_motion)
+    v, unit_list, means, windows = _validated(values, names, sensors, units, _window(rate))
+    notes = motion_notes(static_check_means(windows, sensors, names), allow_motion)
     steps = 1 + len(names)
     if on_step:
         on_step(f"Allan deviation of {len(names)} channels", 0, steps)
-    means = v.mean(axis=0)
-    results = allan(v - means, rate, taus=taus, ci=ci)
+    # The core integrates each channel into phase with its mean removed
+    # (compensated), so the samples go in as they are, uncopied.
+    results = allan(v, rate, taus=taus, ci=ci)
     per = results if isinstance(results, tuple) else (results,)
     channels = identified(
         per, means, names, sensors, unit_list, method=method, ci=ci, seed=seed, on_step=on_step

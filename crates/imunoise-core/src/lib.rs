@@ -8,6 +8,8 @@
 //!   modified, time, Hadamard, overlapping Hadamard, total) over a tau grid,
 //!   with the lag-1 autocorrelation noise identification and the Greenhall
 //!   equivalent degrees of freedom used for confidence intervals.
+//! * [`columns`]: one pass over each channel for its mean, extremes,
+//!   first non-finite sample and window averages.
 //! * [`filter`]: Kalman (with RTS smoother and steady state), adaptive
 //!   Kalman (Sage-Husa, innovation-based) and particle filters, and the
 //!   resamplers, on a small dense linear Gaussian model.
@@ -34,6 +36,7 @@
 #![cfg_attr(test, allow(clippy::float_cmp))]
 
 pub mod allan;
+pub mod columns;
 pub mod error;
 pub mod filter;
 pub mod noise_fit;

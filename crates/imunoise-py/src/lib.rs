@@ -12,6 +12,7 @@ use imunoise_core::Error;
 use numpy::{IntoPyArray, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
+mod columns;
 mod filters;
 mod noise;
 mod stream;
@@ -225,6 +226,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<stream::AllanStream>()?;
     m.add_function(wrap_pyfunction!(text::parse_text, m)?)?;
+    m.add_function(wrap_pyfunction!(columns::column_summary, m)?)?;
     filters::register(m)?;
     noise::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
