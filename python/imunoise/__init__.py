@@ -26,7 +26,9 @@ The public API:
 
 from __future__ import annotations
 
-from imunoise import diagnostics, preprocess, timeseries
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from imunoise._core import __version__
 from imunoise.allan import KINDS, NOISE_TYPES, AllanResult, allan
 from imunoise.errors import (
@@ -49,6 +51,21 @@ from imunoise.recording import Channel, Recording
 from imunoise.simulate import simulate, study_gyro
 from imunoise.statespace import StateSpace
 from imunoise.stream import allan_stream
+
+if TYPE_CHECKING:
+    from imunoise import diagnostics, preprocess, timeseries
+
+#: The study's identification steps, imported when first used: they bring
+#: in scipy.stats and scipy.signal (most of a second), which the readers,
+#: the Allan deviation and the noise fit do not need.
+_LAZY = ("diagnostics", "preprocess", "timeseries")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return importlib.import_module(f"imunoise.{name}")
+    raise AttributeError(f"module 'imunoise' has no attribute {name!r}")
+
 
 __all__ = [
     "KINDS",
