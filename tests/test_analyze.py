@@ -125,7 +125,7 @@ def test_column_summary_matches_numpy(layout: str) -> None:
     v = v.copy()
     v[7000, 1], v[9000, 1], v[50, 2] = np.nan, np.inf, -np.inf
     bad = imunoise._core.column_summary(v, 100)[3]
-    assert bad[1] == 7000 and bad[2] == 50 and bad[0] == -1
+    assert bad.tolist() == [-1, 7000, 50] + [-1] * (v.shape[1] - 3)
 
 
 def test_first_bad_sample_is_named() -> None:

@@ -151,3 +151,31 @@ def test_writing_under_a_file_says_so(tmp_path: Path) -> None:
     f.write_text("")
     with pytest.raises(InvalidParameterError, match=r"is a file, not a folder"):
         write_text(f / "report.md", "x")
+
+
+def test_every_command_is_listed_and_each_loads_alone(capsys: pytest.CaptureFixture[str]) -> None:
+    from imunoise.cli.parser import COMMANDS
+
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    listing = capsys.readouterr().out
+    for name in COMMANDS:
+        assert name in listing
+        with pytest.raises(SystemExit) as e:
+            main([name, "--help"])
+        assert e.value.code == 0
+        assert f"usage: imunoise {name}" in capsys.readouterr().out
+    assert main([]) == 2
+
+
+def test_analyze_does_not_load_the_plotting_stack() -> None:
+    # Only the command asked for is imported: analyze's arguments come
+    # without compare's matplotlib or model's statsmodels.
+    code = (
+        "import sys; from imunoise.cli.parser import build_parser; "
+        "build_parser('analyze').parse_args(['analyze', 'x.csv']); "
+        "print(sorted(m for m in ('matplotlib', 'statsmodels', 'dask') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -1,7 +1,8 @@
 """The ``imunoise`` command line.
 
 Each command lives in its own module with an ``add_parser`` that registers
-it and a ``run`` that does the work through the public API. Errors that are
+it and a ``run`` that does the work through the public API; only the
+module of the command asked for is imported (:mod:`imunoise.cli.parser`). Errors that are
 the user's to fix (:class:`~imunoise.errors.ImunoiseError`, a missing file)
 are printed as one ``error:`` line without a traceback, and the exit status
 is 2; success is 0.
@@ -12,7 +13,7 @@ from __future__ import annotations
 import sys
 from typing import TYPE_CHECKING
 
-from imunoise.cli.parser import build_parser
+from imunoise.cli.parser import COMMANDS, build_parser
 from imunoise.errors import ImunoiseError
 
 if TYPE_CHECKING:
@@ -23,7 +24,10 @@ __all__ = ["main"]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # The sub-command is the first word (the only options before it are
+    # --help and --version); only its module is loaded.
+    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     args = parser.parse_args(argv)
     if not hasattr(args, "run"):
         parser.print_help()

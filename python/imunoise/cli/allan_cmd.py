@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imunoise.allan import KINDS, AllanResult, allan
+from imunoise.cli.parser import summary
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import InvalidParameterError
 from imunoise.report.files import write_json
@@ -32,7 +33,7 @@ def add_parser(sub: Any) -> None:
     """Register ``allan`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "allan",
-        help="Allan deviation of a log (or of the built-in simulated gyro)",
+        help=summary("allan"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

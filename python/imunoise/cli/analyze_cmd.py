@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from imunoise.analysis import Analysis
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import GuessWarning, InvalidParameterError
@@ -39,7 +40,7 @@ def add_parser(sub: Any) -> None:
     """Register ``analyze`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "analyze",
-        help="noise terms (ARW, bias instability, RRW, ...) of a static log, with intervals",
+        help=summary("analyze"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

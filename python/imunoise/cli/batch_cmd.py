@@ -23,6 +23,7 @@ from typing import Any
 
 from imunoise.batch import connect, expand, run_batch, write_summary
 from imunoise.cli.analyze_cmd import add_analysis_options
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options
 from imunoise.errors import InvalidParameterError
@@ -35,7 +36,7 @@ def add_parser(sub: Any) -> None:
     """Register ``batch`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "batch",
-        help="analyse many logs on a Dask cluster; per-log results and a fleet summary",
+        help=summary("batch"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.compare import FILTERS, MODELS, ChannelComparison, compare_channel
@@ -46,8 +47,7 @@ def add_parser(sub: Any) -> None:
     """Register ``compare`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "compare",
-        help="N and B of raw vs Kalman/particle/baseline outputs, with DC gains (the study's "
-        "Table I, made fair)",
+        help=summary("compare"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_dir
 
 __all__ = ["add_parser", "run"]
@@ -27,7 +28,7 @@ def add_parser(sub: Any) -> None:
     """Register ``demo`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "demo",
-        help="analyse the built-in gyro and reproduce the study (report in ./imunoise-demo)",
+        help=summary("demo"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -38,12 +39,11 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Analyse the built-in gyro, then run ``paper`` into ``--out``."""
     from imunoise.cli import analyze_cmd, paper_cmd  # noqa: PLC0415
-    from imunoise.cli.parser import build_parser  # noqa: PLC0415 (the parser imports us)
+    from imunoise.cli.parser import build_parser  # noqa: PLC0415
 
-    parser = build_parser()
     print("== imunoise analyze: the noise terms of the built-in raw gyro\n")
-    analyze_cmd.run(parser.parse_args(["analyze"]))
+    analyze_cmd.run(build_parser("analyze").parse_args(["analyze"]))
     print("\n== imunoise paper: the study's experiments, Table I beside its numbers\n")
-    paper_cmd.run(parser.parse_args(["paper", "--out", str(args.out)]))
+    paper_cmd.run(build_parser("paper").parse_args(["paper", "--out", str(args.out)]))
     print(f"\nreport: {(args.out / 'report.html').resolve()} (open it in a browser)")
     return 0

@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from imunoise import timeseries
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_file
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import ImunoiseError, InvalidParameterError, ShapeError
@@ -89,7 +90,7 @@ def add_parser(sub: Any) -> None:
     """Register ``denoise`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "denoise",
-        help="filter each gyro/accel channel (Kalman, adaptive Kalman, particle) and write it",
+        help=summary("denoise"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

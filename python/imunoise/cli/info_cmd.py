@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from imunoise.cli.parser import summary
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import MissingDataError, MixedRasterError
 from imunoise.io import detect
@@ -36,7 +37,7 @@ def add_parser(sub: Any) -> None:
     """Register ``info`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "info",
-        help="what an IMU log holds: channels, units, samples, rate, timing",
+        help=summary("info"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

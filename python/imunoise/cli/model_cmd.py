@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from imunoise import diagnostics, preprocess, timeseries
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.errors import ImunoiseError, InvalidParameterError
@@ -50,7 +51,7 @@ def add_parser(sub: Any) -> None:
     """Register ``model`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "model",
-        help="preprocess, test and fit time-series models (AR/ARMA, state space) per channel",
+        help=summary("model"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -35,6 +35,7 @@ import numpy as np
 
 from imunoise import dynamic, paper
 from imunoise.cli.compare_cmd import check_options, format_table, write_outputs
+from imunoise.cli.parser import summary
 from imunoise.cli.paths import out_dir
 from imunoise.cli.reader_options import add_reader_options, read_log
 from imunoise.compare import ChannelComparison
@@ -50,7 +51,7 @@ def add_parser(sub: Any) -> None:
     """Register ``paper`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "paper",
-        help="the study's experiments: Table I beside ours, KF vs PF over Monte Carlo runs",
+        help=summary("paper"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

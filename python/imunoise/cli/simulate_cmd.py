@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from imunoise.cli.parser import summary
 from imunoise.errors import InvalidParameterError
 from imunoise.report.files import write_text
 from imunoise.simulate import simulate
@@ -32,7 +33,7 @@ def add_parser(sub: Any) -> None:
     """Register ``simulate`` on the sub-command parser ``sub``."""
     p = sub.add_parser(
         "simulate",
-        help="write a synthetic static IMU log with known noise",
+        help=summary("simulate"),
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
