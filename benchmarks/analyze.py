@@ -7,15 +7,20 @@ oadev per channel at log-spaced taus, then the IEEE 952 slope reading (N at
 1 s from the -1/2 line, B as the minimum over 0.664). imunoise does more
 (intervals at every tau, the constrained ML fit with bootstrap intervals,
 the static check). Both are timed in this process, best of several runs,
-and the figures and the ratio printed. Not a test.
+and the figures and the ratio printed, with each side's split (reading,
+analysis). ``--cli`` also times both as a fresh process each, start-up and
+imports included: ``imunoise analyze FILE --json OUT`` against this script
+running the peer pipeline. Not a test.
 
-    python benchmarks/analyze.py [--runs 3]
+    python benchmarks/analyze.py [--runs 3] [--cli]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import subprocess
+import sys
 import tempfile
 import time
 import warnings
@@ -49,14 +54,21 @@ def make_log(path: Path) -> None:
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.9g")
 
 
-def peer(path: Path) -> dict[str, tuple[float, float]]:
-    import allantools
+NAMES = ("gx", "gy", "gz", "ax", "ay", "az")
+
+
+def peer_read(path: Path) -> object:
     import pandas as pd
 
-    df = pd.read_csv(path, skiprows=[1])
+    return pd.read_csv(path, skiprows=[1])
+
+
+def peer_analyze(df: object) -> dict[str, tuple[float, float]]:
+    import allantools
+
     out = {}
-    for name in ("gx", "gy", "gz", "ax", "ay", "az"):
-        y = df[name].to_numpy()
+    for name in NAMES:
+        y = df[name].to_numpy()  # type: ignore[index]
         tau, adev, _, _ = allantools.oadev(y, rate=100.0, data_type="freq", taus="log10")
         slope = np.gradient(np.log10(adev), np.log10(tau))
         i = int(np.argmin(np.abs(slope + 0.5)))
@@ -65,16 +77,43 @@ def peer(path: Path) -> dict[str, tuple[float, float]]:
     return out
 
 
-def ours(path: Path) -> dict[str, tuple[float, float]]:
+def peer(path: Path) -> dict[str, tuple[float, float]]:
+    return peer_analyze(peer_read(path))
+
+
+def ours_read(path: Path) -> object:
     import imunoise
+
+    return imunoise.read(path)
+
+
+def ours_analyze(rec: object) -> dict[str, tuple[float, float]]:
     from imunoise.analysis import analyze
 
-    rec = imunoise.read(path)
-    a = analyze(rec.values, rec.rate, names=list(rec.names), sensors=[c.kind for c in rec.channels])
+    a = analyze(
+        rec.values,  # type: ignore[attr-defined]
+        rec.rate,  # type: ignore[attr-defined]
+        names=list(rec.names),  # type: ignore[attr-defined]
+        sensors=[c.kind for c in rec.channels],  # type: ignore[attr-defined]
+    )
     return {
         k: (c.model.terms["N"].value_si or math.nan, c.model.terms["B"].value_si or math.nan)
         for k, c in a.channels.items()
     }
+
+
+def ours(path: Path) -> dict[str, tuple[float, float]]:
+    return ours_analyze(ours_read(path))
+
+
+def process(cmd: list[str], runs: int) -> float:
+    """Best wall time of ``cmd`` as a fresh process, s."""
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    return min(times)
 
 
 def best(fn, arg, runs: int) -> tuple[float, object]:
@@ -89,18 +128,44 @@ def best(fn, arg, runs: int) -> tuple[float, object]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--cli", action="store_true", help="also time both as fresh processes")
+    ap.add_argument("--peer-file", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     warnings.simplefilter("ignore")
+    if args.peer_file:  # the peer as its own process (for --cli)
+        peer(args.peer_file)
+        return
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "imu.csv"
         make_log(path)
         mb = path.stat().st_size / 1e6
         t_peer, r_peer = best(peer, path, args.runs)
         t_ours, r_ours = best(ours, path, args.runs)
+        # The splits: each step alone, best of the runs.
+        tp_read, df = best(peer_read, path, args.runs)
+        tp_an, _ = best(peer_analyze, df, args.runs)
+        to_read, rec = best(ours_read, path, args.runs)
+        to_an, _ = best(ours_analyze, rec, args.runs)
+        if args.cli:
+            out = Path(d) / "a.json"
+            c_ours = process(
+                [sys.executable, "-m", "imunoise", "analyze", str(path), "--json", str(out)],
+                args.runs,
+            )
+            c_peer = process([sys.executable, __file__, "--peer-file", str(path)], args.runs)
     print(f"6-channel log, 1e6 samples a channel at 100 Hz ({mb:.0f} MB CSV), best of {args.runs}")
-    print(f"{'pandas + allantools.oadev + slopes':38} {t_peer:8.2f} s")
-    print(f"{'imunoise read + analyze (fit, CIs)':38} {t_ours:8.2f} s")
+    print(f"{'pandas + allantools.oadev + slopes':38} {t_peer:8.3f} s")
+    print(f"{'  pandas.read_csv':38} {tp_read:8.3f} s")
+    print(f"{'  allantools.oadev + slopes, 6 axes':38} {tp_an:8.3f} s")
+    print(f"{'imunoise read + analyze (fit, CIs)':38} {t_ours:8.3f} s")
+    print(f"{'  imunoise.read':38} {to_read:8.3f} s")
+    print(f"{'  analyze (checks, ADEV, fit)':38} {to_an:8.3f} s")
     print(f"speed-up: {t_peer / t_ours:.1f}x")
+    if args.cli:
+        print("as fresh processes (interpreter start-up and imports included):")
+        print(f"{'  python peer script':38} {c_peer:8.3f} s")
+        print(f"{'  imunoise analyze FILE --json OUT':38} {c_ours:8.3f} s")
+        print(f"  speed-up: {c_peer / c_ours:.1f}x")
     print("gx: N [rad/sqrt(s)], B [rad/s]  truth 8.727e-05, 2.424e-05")
     print(f"  peer     {r_peer['gx'][0]:.4e}, {r_peer['gx'][1]:.4e}")  # type: ignore[index]
     print(f"  imunoise {r_ours['gx'][0]:.4e}, {r_ours['gx'][1]:.4e}")  # type: ignore[index]
