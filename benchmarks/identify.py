@@ -14,8 +14,11 @@ ways, in this process, best of several runs:
 * imunoise: the Rust core (``imunoise_core::noise_fit``), subsets and
   refits in parallel.
 
-The chi-squared quantile draws of the bootstrap are scipy's in both. Not a
-test; the figures are for this machine, the ratio is what to compare.
+The reference also draws the bootstrap curves with scipy's
+``chi2.ppf`` (``tests/test_noise_fit.py`` ``ref_bootstrap``), imunoise
+with the core's quantile (``_core.noise_bootstrap``; see
+``benchmarks/chi2.py`` for that part alone). Not a test; the figures are
+for this machine, the ratio is what to compare.
 
     python benchmarks/identify.py [--runs 5]
 """
@@ -39,7 +42,7 @@ def main() -> None:
     from analyze import signals
     from imunoise import _core
     from read import best  # best of several runs, as read.py times them
-    from test_noise_fit import problem, ref_refit, ref_select
+    from test_noise_fit import problem, ref_bootstrap, ref_refit, ref_select
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
@@ -54,12 +57,12 @@ def main() -> None:
         return [imunoise.identify(r, sensor=s).to_dict() for r, s in pairs]
 
     t_rust, out_rust = best(run, args.runs)
-    fast = (_core.noise_select, _core.noise_refit)
-    _core.noise_select, _core.noise_refit = ref_select, ref_refit  # type: ignore[assignment]
+    fast = (_core.noise_select, _core.noise_bootstrap)
+    _core.noise_select, _core.noise_bootstrap = ref_select, ref_bootstrap  # type: ignore[assignment]
     try:
         t_ref, out_ref = best(run, args.runs)
     finally:
-        _core.noise_select, _core.noise_refit = fast
+        _core.noise_select, _core.noise_bootstrap = fast
     # The fits alone (what the core took over): selection and 200 refits
     # per channel on the same curves and draws, without the quantile draws.
     probs = [problem(r) for r in results]

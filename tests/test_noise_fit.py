@@ -9,7 +9,9 @@ implementation identify had before the core took it over; it is also what
 convex problems (the weighted bases have full column rank), so they must
 agree to rounding: 1e-9 relative, on simulated Allan curves with known
 terms, over every subset of the five terms (many of which put a term at
-zero), for the selection, the bootstrap refits and the whole result.
+zero), for the selection, the bootstrap refits and the whole result. The
+bootstrap's draws are scipy's ``chi2.ppf`` in the reference and the core's
+quantile in ``_core.noise_bootstrap`` (equal to 1e-13: tests/test_chi2.py).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from collections.abc import Iterator
 import numpy as np
 import numpy.typing as npt
 import pytest
-from scipy import optimize
+from scipy import optimize, stats
 
 import imunoise
 from imunoise import _core
@@ -75,6 +77,14 @@ def ref_select(f: _F, avar: _F, edf: _F, infl: float) -> tuple[_F, npt.NDArray[n
 def ref_refit(f: _F, draws: _F, edf: _F, start: _F, iterations: int = 40) -> _F:
     """One reference fit per row of draws."""
     return np.array([ref_wnnls(f, d, edf, start, iterations) for d in draws])
+
+
+def ref_bootstrap(  # noqa: PLR0917 (the signature of _core.noise_bootstrap)
+    f: _F, model: _F, edf: _F, group: npt.NDArray[np.int64], u: _F, iterations: int = 40
+) -> _F:
+    """scipy's chi-squared quantiles of the group uniforms, then ref_refit."""
+    draws = model * stats.chi2.ppf(u[:, group], edf) / edf
+    return ref_refit(f, draws, edf, model, iterations)
 
 
 # --- simulated curves with known terms ---
@@ -153,6 +163,19 @@ def test_bootstrap_refits_equal_the_reference(prob: tuple[_F, _F, _F, float]) ->
         assert_same(g, w)
 
 
+def test_parametric_bootstrap_equals_the_reference(prob: tuple[_F, _F, _F, float]) -> None:
+    f, avar, edf, infl = prob
+    coef, used, _ = _core.noise_select(f, avar, edf, infl)
+    fu = np.ascontiguousarray(f[:, used])
+    model = f @ coef
+    group = np.repeat(np.arange(len(edf) // 3 + 1, dtype=np.int64), 3)[: len(edf)]
+    u = np.random.default_rng(4).random((20, int(group.max()) + 1))
+    got = _core.noise_bootstrap(fu, model, edf, group, u)
+    want = ref_bootstrap(fu, model, edf, group, u)
+    for g, w in zip(got, want, strict=True):
+        assert_same(g, w)
+
+
 @pytest.mark.parametrize(("name", "kwargs"), CASES, ids=[c[0] for c in CASES])
 def test_identify_equals_the_reference_path(
     name: str, kwargs: dict[str, float], monkeypatch: pytest.MonkeyPatch
@@ -160,7 +183,7 @@ def test_identify_equals_the_reference_path(
     r = curve(kwargs, 5)
     rust = imunoise.identify(r, bootstrap=40).to_dict()
     monkeypatch.setattr(_core, "noise_select", ref_select)
-    monkeypatch.setattr(_core, "noise_refit", ref_refit)
+    monkeypatch.setattr(_core, "noise_bootstrap", ref_bootstrap)
     ref = imunoise.identify(r, bootstrap=40).to_dict()
     present = 0
     for sym, t in ref["terms"].items():

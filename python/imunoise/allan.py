@@ -45,7 +45,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import stats
 
 from imunoise import _core
 from imunoise.errors import InvalidParameterError, ShapeError, TooShortError
@@ -233,11 +232,18 @@ def _check_names(kind: str, input_: str, ci: float | None) -> None:
 def _intervals(
     var: npt.NDArray[np.float64], edf: npt.NDArray[np.float64], ci: float
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Chi-squared interval of the deviation (SP 1065 eq. 45)."""
+    """Chi-squared interval of the deviation (SP 1065 eq. 45).
+
+    The quantiles are the core's (``imunoise_core::special``; the same as
+    ``scipy.stats.chi2.ppf`` to about 1e-14 relative, NaN where the EDF is).
+    """
     tail = min(ci, 1.0 - ci) / 2.0
+    df = np.ascontiguousarray(edf, dtype=np.float64)
+    upper = _core.chi2_ppf(np.full(df.shape, 1.0 - tail), df)
+    lower = _core.chi2_ppf(np.full(df.shape, tail), df)
     with np.errstate(invalid="ignore", divide="ignore"):
-        lo = np.sqrt(edf * var / stats.chi2.ppf(1.0 - tail, edf))
-        hi = np.sqrt(edf * var / stats.chi2.ppf(tail, edf))
+        lo = np.sqrt(edf * var / upper)
+        hi = np.sqrt(edf * var / lower)
     return lo, hi
 
 

@@ -67,12 +67,12 @@ log's rate (white noise :math:`N\sqrt{f_s}`, bias random-walk step
 from __future__ import annotations
 
 import math
+import statistics
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import stats
 
 from imunoise import _core
 from imunoise.allan import AllanResult
@@ -348,13 +348,17 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
         # octave of tau move together (one uniform draw per octave, mapped
         # through each point's quantile function): neighbouring taus share
         # their data, octaves apart they are nearly independent.
+        # The draws and the refits (warm-started from the model) run in
+        # the core: its chi-squared quantile (imunoise_core::special),
+        # each point walking through its group's sorted uniforms, then
+        # the refits in parallel.
         rng = np.random.default_rng(seed)
-        group = np.floor(np.log2(tau / tau[0]) + 1e-9).astype(int)
-        u = rng.random((bootstrap, int(group.max()) + 1))[:, group]
-        draws = model * stats.chi2.ppf(u, edf) / edf
+        group = np.floor(np.log2(tau / tau[0]) + 1e-9).astype(np.int64)
+        u = rng.random((bootstrap, int(group.max()) + 1))
         boot = np.zeros((bootstrap, 5))
-        # The refits, warm-started from the model, in parallel in the core.
-        boot[:, used] = _core.noise_refit(np.ascontiguousarray(f[:, used]), draws, edf, model)
+        boot[:, used] = _core.noise_bootstrap(
+            np.ascontiguousarray(f[:, used]), model, edf, group, u
+        )
     cov = np.zeros((5, 5))
     if boot is None:
         # Fisher information of the used coefficients under the chi-squared
@@ -362,7 +366,7 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
         fu = f[:, used]
         info = (fu * (edf_eff / (2.0 * np.maximum(model, 1e-300) ** 2))[:, None]).T @ fu
         cov[np.ix_(used, used)] = np.linalg.pinv(info)
-    z = float(stats.norm.ppf(0.5 + ci / 2.0))
+    z = statistics.NormalDist().inv_cdf(0.5 + ci / 2.0)
     lo_q, hi_q = (1.0 - ci) / 2.0, 1.0 - (1.0 - ci) / 2.0
     terms = {}
     for j, sym in enumerate(_SYMBOLS):

@@ -38,6 +38,7 @@ pub mod error;
 pub mod filter;
 pub mod noise_fit;
 pub mod simulate;
+pub mod special;
 pub mod sum;
 pub mod text;
 
