@@ -41,6 +41,7 @@ pub mod error;
 pub mod filter;
 pub mod noise_fit;
 pub mod simulate;
+pub mod special;
 pub mod sum;
 pub mod text;
 
