@@ -5,10 +5,23 @@
 //! digits fit in 19 (so in a `u64`), whose value is at most 2^53 before
 //! scaling and whose decimal exponent is within +-22 is `m * 10^e` or
 //! `m / 10^-e` with both operands exact in `f64`: one correctly rounded
-//! operation, the same `f64` as `strtod` gives. The digits are read eight at
-//! a time (SWAR: the eight bytes as one `u64`). Anything else (more
+//! operation, the same `f64` as `strtod` gives. Anything else (more
 //! digits, large exponents, `nan`, `inf`) goes to `fast-float2`, which is
 //! correctly rounded too.
+//!
+//! The digits are read a word at a time (SWAR: eight bytes as one `u64`).
+//! The common shapes (`-0.0123456789`, `8.72664626e-05`, `9999.99`: an
+//! integer part of at most seven digits, a fraction of at most fifteen)
+//! take [`words`]: each part is one or two words whose leading digits are
+//! counted with one bit trick and converted with three multiplications,
+//! with no loop over the digits and so no branch that depends on how long
+//! the number is (a mispredicted loop exit costs as much as the rest of a
+//! field). Longer parts, a `+` sign and the last bytes of a piece take the
+//! digit-by-digit [`fast_path`].
+// The helpers of a field are forced inline: as plain `#[inline]` the
+// compiler keeps some of them as calls, and the parse of a 1e6-row log
+// takes a quarter longer (benchmarks/read_small.py).
+#![allow(clippy::inline_always)]
 
 /// Exact powers of ten in `f64`.
 const POW10: [f64; 23] = [
@@ -16,10 +29,35 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
+/// Exact powers of ten in `u64`, up to the most digits a word part adds.
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// `'0'` in every byte of a word.
+const ZEROS: u64 = 0x3030_3030_3030_3030;
+/// The top bit of every byte.
+const TOPS: u64 = 0x8080_8080_8080_8080;
+
 /// The number starting at `s[at]` and where it ends, or None if none
 /// starts there.
-#[inline]
+#[inline(always)]
 pub(super) fn parse_number(s: &[u8], at: usize) -> Option<(f64, usize)> {
+    words(s, at).or_else(|| general(s, at))
+}
+
+/// Every other number: digit by digit, then `fast-float2`.
+#[cold]
+#[inline(never)]
+fn general(s: &[u8], at: usize) -> Option<(f64, usize)> {
     fast_path(s, at).or_else(|| {
         fast_float2::parse_partial::<f64, _>(&s[at..])
             .ok()
@@ -27,24 +65,134 @@ pub(super) fn parse_number(s: &[u8], at: usize) -> Option<(f64, usize)> {
     })
 }
 
-/// Eight ASCII digits at `s[i..i + 8]` as one number, if all eight are digits.
-#[inline]
-fn eight_digits(s: &[u8], i: usize) -> Option<u64> {
-    let bytes: [u8; 8] = s.get(i..i + 8)?.try_into().ok()?;
-    let word = u64::from_le_bytes(bytes);
-    let v = word.wrapping_sub(0x3030_3030_3030_3030);
-    // Every byte is a digit when neither b - '0' (below '0') nor b + 0x46
-    // (above '9') has its top bit set.
-    if (v | word.wrapping_add(0x4646_4646_4646_4646)) & 0x8080_8080_8080_8080 != 0 {
-        return None;
-    }
+/// The eight bytes `s[i..i + 8]` as one word, the first byte lowest.
+#[inline(always)]
+fn word(s: &[u8], i: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(s.get(i..i + 8)?.try_into().ok()?))
+}
+
+/// The bytes of `t` (`w ^ '0'`: digits are 0..=9) that are not digits,
+/// as the top bit of each: a byte is not a digit when its top bit is set
+/// or its low seven bits plus `128 - 10` reach the top bit (no byte
+/// carries into the next, so every byte is judged exactly).
+#[inline(always)]
+fn non_digits(t: u64) -> u64 {
+    (((t & !TOPS) + 0x7676_7676_7676_7676) | t) & TOPS
+}
+
+/// How many digits lead `t` (0 to 8): the bytes before the first non-digit.
+#[inline(always)]
+fn leading(t: u64) -> usize {
+    (non_digits(t).trailing_zeros() / 8) as usize
+}
+
+/// The value of the first `n` digits of `t` (0 to 8): shifted left by the
+/// bytes after them, they are the low digits of an eight-digit number.
+#[inline(always)]
+fn value(t: u64, n: usize) -> u64 {
+    swar(t.checked_shl(64 - 8 * n as u32).unwrap_or(0))
+}
+
+/// The eight-digit number whose digits (0..=9, the most significant
+/// first) are the bytes of `v`, lowest byte first.
+#[inline(always)]
+fn swar(v: u64) -> u64 {
     let v = (v.wrapping_mul(10) + (v >> 8)) & 0x00FF_00FF_00FF_00FF;
     let v = (v.wrapping_mul(100) + (v >> 16)) & 0x0000_FFFF_0000_FFFF;
-    Some((v.wrapping_mul(10_000) + (v >> 32)) & 0xFFFF_FFFF)
+    (v.wrapping_mul(10_000) + (v >> 32)) & 0xFFFF_FFFF
+}
+
+/// `(-1)^neg * mant * 10^exp` for `mant <= 2^53` and `|exp| <= 22`: one
+/// correctly rounded operation on two exact operands (Clinger).
+#[inline(always)]
+fn exact(mant: u64, exp: i64, neg: bool) -> f64 {
+    let m = mant as f64;
+    let v = if exp < 0 {
+        m / POW10[(-exp) as usize]
+    } else {
+        m * POW10[exp as usize]
+    };
+    // The sign as a bit, not a branch: half the numbers of a log are
+    // negative, at random, so a branch on it mispredicts every other field.
+    f64::from_bits(v.to_bits() | u64::from(neg) << 63)
+}
+
+/// The common shapes, two words at a time (see the module's docs); None
+/// for anything else, which [`general`] then reads.
+///
+/// The first word holds the integer digits and the point (`-0.000289581096`:
+/// `0.000289`); the point is cut out, the byte after the word moved in, so
+/// that this word and the next hold the first sixteen significant bytes
+/// (`00002895`, `81096,0.`): the digits are then one run, converted a
+/// word at a time.
+#[inline(always)]
+fn words(s: &[u8], at: usize) -> Option<(f64, usize)> {
+    let neg = *s.get(at)? == b'-';
+    let start = at + usize::from(neg);
+    let t0 = word(s, start)? ^ ZEROS;
+    let point = leading(t0); // integer digits
+    if point == 8 {
+        return None; // a long integer part
+    }
+    let (mant, digits, mut i) = if (t0 >> (8 * point)) as u8 == b'.' ^ b'0' {
+        let below = (1u64 << (8 * point)) - 1;
+        let next = u64::from(*s.get(start + 8)? ^ b'0');
+        let d0 = (t0 & below) | ((t0 >> 8) & !below) | (next << 56);
+        let d1 = word(s, start + 9)? ^ ZEROS;
+        let n0 = leading(d0);
+        if n0 < 8 {
+            (value(d0, n0), n0, start + n0 + 1)
+        } else {
+            let n1 = leading(d1);
+            if n1 == 8 {
+                return None; // more than sixteen digits
+            }
+            (
+                swar(d0) * POW10_U64[n1] + value(d1, n1),
+                8 + n1,
+                start + 9 + n1,
+            )
+        }
+    } else {
+        (value(t0, point), point, start + point) // no point: an integer
+    };
+    if digits == 0 {
+        return None; // no digits: not a number, or `nan`, `inf`, `.`
+    }
+    let mut exp = point as i64 - digits as i64;
+    if s.get(i).is_some_and(|&b| b | 0x20 == b'e') {
+        let sign = s.get(i + 1).copied();
+        let j = i + 1 + usize::from(matches!(sign, Some(b'-' | b'+')));
+        let t = word(s, j)? ^ ZEROS;
+        let n = leading(t);
+        if n == 0 || n > 3 {
+            return None; // `1e` (the general reader stops before it) or a huge exponent
+        }
+        let e = value(t, n) as i64;
+        exp += if sign == Some(b'-') { -e } else { e };
+        i = j + n;
+    }
+    if mant > 1 << 53 || !(-22..=22).contains(&exp) {
+        return None;
+    }
+    Some((exact(mant, exp, neg), i))
+}
+
+/// Eight ASCII digits at `s[i..i + 8]` as one number, if all eight are digits.
+#[inline(always)]
+fn eight_digits(s: &[u8], i: usize) -> Option<u64> {
+    let word = word(s, i)?;
+    let v = word.wrapping_sub(ZEROS);
+    // Every byte is a digit when neither b - '0' (below '0') nor b + 0x46
+    // (above '9') has its top bit set.
+    if (v | word.wrapping_add(0x4646_4646_4646_4646)) & TOPS != 0 {
+        return None;
+    }
+    Some(swar(v))
 }
 
 /// Digits one at a time from `s[i..]` into `mant`; the position after them.
-#[inline]
+#[inline(always)]
 fn digit_run(s: &[u8], mut i: usize, mant: &mut u64) -> usize {
     while let Some(&b) = s.get(i) {
         let d = b.wrapping_sub(b'0');
@@ -57,7 +205,7 @@ fn digit_run(s: &[u8], mut i: usize, mant: &mut u64) -> usize {
     i
 }
 
-#[inline]
+#[inline(always)]
 fn fast_path(s: &[u8], at: usize) -> Option<(f64, usize)> {
     let (neg, start) = match s.get(at) {
         Some(b'-') => (true, at + 1),
@@ -109,24 +257,23 @@ fn fast_path(s: &[u8], at: usize) -> Option<(f64, usize)> {
     if mant > 1 << 53 || !(-22..=22).contains(&exp) {
         return None;
     }
-    let m = mant as f64;
-    let v = if exp < 0 {
-        m / POW10[(-exp) as usize]
-    } else {
-        m * POW10[exp as usize]
-    };
-    Some((if neg { -v } else { v }, i))
+    Some((exact(mant, exp, neg), i))
 }
 
 #[cfg(test)]
 mod tests {
     use super::parse_number;
 
+    /// `text` parses to the standard parser's bits, alone (the last bytes
+    /// of a piece: digit by digit) and followed by more fields (a word at a
+    /// time), ending where it ends.
     fn same(text: &str) {
         let want: f64 = text.parse().unwrap();
-        let (got, used) = parse_number(text.as_bytes(), 0).unwrap();
-        assert_eq!(used, text.len(), "{text}");
-        assert_eq!(got.to_bits(), want.to_bits(), "{text}");
+        for padded in [text.to_string(), format!("{text},1.5,2.5\n")] {
+            let (got, used) = parse_number(padded.as_bytes(), 0).unwrap();
+            assert_eq!(used, text.len(), "{padded}");
+            assert_eq!(got.to_bits(), want.to_bits(), "{padded}");
+        }
     }
 
     #[test]
