@@ -37,6 +37,10 @@ def parse_text(
     first_line: int = 1,
     whole: bool = True,
 ) -> tuple[npt.NDArray[np.float64], int, int, int]: ...
+def step_summary(
+    t: npt.NDArray[np.float64],
+) -> tuple[int, int | None, float, float, int, int | None, float]: ...
+def all_finite(values: npt.NDArray[np.float64]) -> bool: ...
 def simulate(
     rate: float,
     samples: int,

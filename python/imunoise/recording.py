@@ -39,11 +39,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 
+from imunoise import _core
 from imunoise.errors import (
     InvalidParameterError,
     MissingDataError,
@@ -63,8 +64,10 @@ __all__ = [
     "JITTER_TOLERANCE",
     "Channel",
     "Recording",
+    "StepSummary",
     "Timing",
     "analyse_timing",
+    "step_summary",
     "uniform_error",
 ]
 
@@ -216,14 +219,48 @@ def _first(mask: Any) -> int | None:
 
 
 def _nonfinite_rows(values: F64, n: int) -> npt.NDArray[np.bool_]:
-    """Rows holding a NaN or an infinity: one pass over row sums, exact where they say so."""
-    if not values.size or np.isfinite(values.sum(axis=0)).all():
-        return np.zeros(n, dtype=bool)  # every column sums to a finite number: no NaN nor inf
+    """Rows holding a NaN or an infinity: a parallel pass in the core, numpy where it finds one."""
+    if not values.size or (
+        values.ndim == 2 and values.dtype == np.float64 and _core.all_finite(values)
+    ):
+        return np.zeros(n, dtype=bool)
     sums = values.sum(axis=1)  # NaN or +-inf wherever a row holds one (or overflows)
     suspect: npt.NDArray[np.bool_] = ~np.isfinite(sums)
     if suspect.any():
         suspect[suspect] = ~np.isfinite(values[suspect]).all(axis=1)
     return suspect
+
+
+class StepSummary(NamedTuple):
+    """One pass over a time column ``t`` (n,): what the timing report needs of the usual log.
+
+    ``steps``: ``n - 1``; ``first_nonfinite``: the first NaN or infinite
+    stamp (None: all finite; the step figures are meaningless otherwise);
+    ``min``, ``max``: the smallest and largest step ``t[i+1] - t[i]``, in
+    the unit of ``t``; ``backward``, ``first_backward``: steps below zero
+    and the first (``i``: from sample ``i`` to ``i + 1``); ``std``: the
+    standard deviation of the steps (population; the same as
+    ``np.std(np.diff(t))`` to rounding: shifted sums in the core, see
+    ``imunoise_core::timing``).
+
+    >>> s = step_summary(np.array([0.0, 0.1, 0.2, 0.25]))
+    >>> s.steps, s.first_nonfinite, round(s.min, 9), round(s.max, 9), s.backward
+    (3, None, 0.05, 0.1, 0)
+    """
+
+    steps: int
+    first_nonfinite: int | None
+    min: float
+    max: float
+    backward: int
+    first_backward: int | None
+    std: float
+
+
+def step_summary(time: F64) -> StepSummary:
+    """The :class:`StepSummary` of ``time`` (n,), on all cores, with no array of steps made."""
+    t = np.ascontiguousarray(time, dtype=np.float64)
+    return StepSummary(*_core.step_summary(t))
 
 
 def analyse_timing(
@@ -236,15 +273,22 @@ def analyse_timing(
     timestamps: bool,
     actions: Sequence[str] = (),
     dt: F64 | None = None,
+    summary: StepSummary | None = None,
 ) -> Timing:
     """The :class:`Timing` of ``time`` ((n,), s) and ``values`` ((n, k)) at nominal ``rate`` Hz.
 
-    ``dt``: ``np.diff(time)`` when the caller has it already.
+    ``dt``: ``np.diff(time)`` when the caller has it already; ``summary``:
+    :func:`step_summary` of ``time``, when the caller has it: a log whose
+    steps are all regular is then reported from it alone, with no array of
+    steps made.
     """
     n = int(time.shape[0])
     T = 1.0 / rate
-    if dt is None:
-        dt = np.diff(time)
+    steps = None
+    if summary is not None and summary.steps and _all_regular(summary.min, summary.max, T):
+        steps = _regular(summary.min, summary.max, summary.std, T)
+    if steps is None:
+        steps = _steps(np.diff(time) if dt is None else dt, T)
     bad_rows = _nonfinite_rows(values, n)
     first_bad = _first(bad_rows)
     bad_channel = None
@@ -258,7 +302,7 @@ def analyse_timing(
         timestamps=timestamps,
         duration=duration,
         mean_rate=(n - 1) / duration if n > 1 and duration > 0 else math.nan,
-        **_steps(dt, T),
+        **steps,
         nonfinite=int(np.count_nonzero(bad_rows)),
         first_nonfinite=first_bad,
         first_nonfinite_channel=bad_channel,
@@ -266,24 +310,36 @@ def analyse_timing(
     )
 
 
+def _all_regular(lo: float, hi: float, T: float) -> bool:
+    """Steps between ``lo`` and ``hi`` s hold no gap, repeat nor backward step at period ``T`` s."""
+    return lo > 0 and hi <= GAP_FACTOR * T
+
+
+def _regular(lo: float, hi: float, jitter: float, T: float) -> dict[str, Any]:
+    """The Timing fields of steps that are all regular: ``lo`` to ``hi`` s, std ``jitter`` s."""
+    return {
+        "jitter": jitter,
+        "max_jitter": max(hi - T, T - lo),
+        "gaps": 0,
+        "missing_time": 0.0,
+        "largest_gap": 0.0,
+        "first_gap": None,
+        "repeats": 0,
+        "first_repeat": None,
+        "backward": 0,
+        "first_backward": None,
+    }
+
+
 def _steps(dt: F64, T: float) -> dict[str, Any]:
     """The Timing fields of the steps ``dt`` (s) at nominal period ``T`` (s)."""
-    lo, hi = (float(dt.min()), float(dt.max())) if dt.size else (T, T)
-    if lo > 0 and hi <= GAP_FACTOR * T:
+    if not dt.size:
+        return _regular(T, T, 0.0, T)
+    lo, hi = float(dt.min()), float(dt.max())
+    if _all_regular(lo, hi, T):
         # The usual log: two passes show no gap, repeat nor backward step, so
         # every step is regular and the jitter is the spread of them all.
-        return {
-            "jitter": float(np.std(dt)) if dt.size else 0.0,
-            "max_jitter": max(hi - T, T - lo) if dt.size else 0.0,
-            "gaps": 0,
-            "missing_time": 0.0,
-            "largest_gap": 0.0,
-            "first_gap": None,
-            "repeats": 0,
-            "first_repeat": None,
-            "backward": 0,
-            "first_backward": None,
-        }
+        return _regular(lo, hi, float(np.std(dt)), T)
     gap = dt > GAP_FACTOR * T
     rep = dt == 0
     back = dt < 0

@@ -16,6 +16,7 @@
 //!   selection, bootstrap refits).
 //! * [`sum`]: compensated summation, so that long logs keep their digits.
 //! * [`text`]: delimited text of numbers parsed in parallel into columns.
+//! * [`timing`]: one pass over a time column for a recording's timing report.
 //!
 //! ```
 //! use imunoise_core::allan::{self, Input, Kind, NoiseChoice, Options};
@@ -40,5 +41,6 @@ pub mod noise_fit;
 pub mod simulate;
 pub mod sum;
 pub mod text;
+pub mod timing;
 
 pub use error::Error;

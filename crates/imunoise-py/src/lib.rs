@@ -16,6 +16,7 @@ mod filters;
 mod noise;
 mod stream;
 mod text;
+mod timing;
 
 mod errors {
     pyo3::import_exception!(imunoise.errors, NonFiniteError);
@@ -225,6 +226,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<stream::AllanStream>()?;
     m.add_function(wrap_pyfunction!(text::parse_text, m)?)?;
+    m.add_function(wrap_pyfunction!(timing::step_summary, m)?)?;
+    m.add_function(wrap_pyfunction!(timing::all_finite, m)?)?;
     filters::register(m)?;
     noise::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -26,7 +26,15 @@ from imunoise.errors import (
     ReadError,
     TimestampError,
 )
-from imunoise.recording import FILLS, Channel, Recording, analyse_timing, fill_samples
+from imunoise.recording import (
+    FILLS,
+    Channel,
+    Recording,
+    StepSummary,
+    analyse_timing,
+    fill_samples,
+    step_summary,
+)
 from imunoise.units import Kind, Unit, guess_unit, parse_unit, si_unit
 
 if TYPE_CHECKING:
@@ -526,26 +534,58 @@ def _time_factor(
     return factor
 
 
-def _time(table: Table, time_index: int, time_unit: str | None, notes: list[str]) -> F64:
-    """The time column in seconds (its unit given > stated > guessed, warned)."""
+def _time(
+    table: Table, time_index: int, time_unit: str | None, notes: list[str]
+) -> tuple[F64, StepSummary]:
+    """The time column in seconds (its unit given > stated > guessed, warned), and its steps."""
     raw = _full(table.arrays[time_index])
-    bad = ~np.isfinite(raw)
-    if bad.any():
-        i = int(np.argmax(bad))
+    summary = step_summary(raw)
+    if summary.first_nonfinite is not None:
+        i = summary.first_nonfinite
         raise _bad_stamp(table, time_index, i, raw[i])
     factor = _time_factor(table, time_index, time_unit, raw, notes)
     if factor == 1.0:  # the reader's own array: no copy needed, the Recording freezes it
         own = table.owned or isinstance(table.arrays[time_index], Chunked)
-        return raw if own else raw.copy()
-    return raw * factor
+        return (raw if own else raw.copy()), summary
+    time = raw * factor
+    return time, step_summary(time)
 
 
-def _rate(table: Table, dt: F64 | None, rate: float | None, notes: list[str]) -> tuple[float, str]:
+def _rate(
+    table: Table,
+    time: F64 | None,
+    summary: StepSummary | None,
+    rate: float | None,
+    notes: list[str],
+) -> tuple[float, str]:
     """(nominal rate, where it came from): given > stated in the file > median step."""
-    if dt is None:
+    if time is None or summary is None:
         return rate_of_steps(table, None, rate, notes)
+    return rate_of_steps(table, _median_step(table, time, summary, rate), rate, notes)
+
+
+def _median_step(table: Table, time: F64, summary: StepSummary, rate: float | None) -> float:
+    """The median positive step of ``time`` (s), or a step that gives the same rate and notes.
+
+    When every step is positive, the median lies between the smallest and
+    the largest. What :func:`rate_of_steps` makes of a step (``1 / step``
+    to 9 digits, or whether a given rate is within 5 % of ``1 / step``) is
+    monotone in it, so when both extremes give the same, every step between
+    them does, the median too: the smallest is returned and no median (a
+    sort of the steps) is taken. Otherwise the median of the steps above 0;
+    NaN if there is none.
+    """
+    lo, hi = summary.min, summary.max
+    if summary.steps and lo > 0:
+        if rate is not None:
+            same = abs(lo * rate - 1.0) <= 0.05 and abs(hi * rate - 1.0) <= 0.05
+        else:
+            same = table.rate is not None or f"{1.0 / lo:.9g}" == f"{1.0 / hi:.9g}"
+        if same:
+            return lo
+    dt = np.diff(time)
     pos = dt[dt > 0]
-    return rate_of_steps(table, float(np.median(pos)) if pos.size else math.nan, rate, notes)
+    return float(np.median(pos)) if pos.size else math.nan
 
 
 def rate_of_steps(
@@ -623,18 +663,19 @@ def build(
             "choose with columns="
         )
     values, channels = _values(table, picks, _units(table, picks, given, notes))
-    stamps = None if time_index is None else _time(table, time_index, time_unit, notes)
-    dt = None if stamps is None else np.diff(stamps)  # once, for the rate, checks and report
-    nominal, rate_source = _rate(table, dt, rate, notes)
-    if stamps is None or dt is None:
+    stamps, summary = (None, None)
+    if time_index is not None:
+        stamps, summary = _time(table, time_index, time_unit, notes)
+    nominal, rate_source = _rate(table, stamps, summary, rate, notes)
+    if stamps is None:
         time = np.arange(values.shape[0], dtype=np.float64) / nominal
     else:
         time = stamps
-        if fill == "keep":
-            _refuse_backward(table, time, dt)
+        if fill == "keep" and summary is not None and summary.backward:
+            _refuse_backward(table, time, np.diff(time))
     actions: list[str] = []
     if fill != "keep":
-        dt = None
+        summary = None
         time, values, actions = fill_samples(time, values, nominal, fill, table.where)
         if time.shape[0] == 0:
             raise ReadError(f"{table.path}: no sample left after fill={fill!r}")
@@ -647,7 +688,7 @@ def build(
         rate_source=rate_source,
         timestamps=stamps is not None,
         actions=actions,
-        dt=dt,
+        summary=summary,
     )
     meta = dict(table.meta)
     if time_index is not None:
