@@ -66,7 +66,8 @@ def main() -> None:
     print(f"  {'imunoise.read':<26} {1e3 * t_ours:8.1f} ms   {mb / t_ours:7.0f} MB/s")
     print(f"  {'pandas.read_csv':<26} {1e3 * t_pandas:8.1f} ms   {mb / t_pandas:7.0f} MB/s")
     print(
-        f"  imunoise.read vs pandas.read_csv: {t_pandas / t_ours:.2f}x faster; bit for bit as strtod: {same}"
+        f"  imunoise.read vs pandas.read_csv: {t_pandas / t_ours:.2f}x faster; "
+        f"bit for bit as strtod: {same}"
     )
     if args.split:
         layout = text.sniff(path)

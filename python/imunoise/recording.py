@@ -274,13 +274,15 @@ def analyse_timing(
     actions: Sequence[str] = (),
     dt: F64 | None = None,
     summary: StepSummary | None = None,
+    finite: bool = False,
 ) -> Timing:
     """The :class:`Timing` of ``time`` ((n,), s) and ``values`` ((n, k)) at nominal ``rate`` Hz.
 
     ``dt``: ``np.diff(time)`` when the caller has it already; ``summary``:
     :func:`step_summary` of ``time``, when the caller has it: a log whose
     steps are all regular is then reported from it alone, with no array of
-    steps made.
+    steps made. ``finite``: the caller knows ``values`` hold no NaN nor
+    infinity (the text parser saw every one), so they are not looked at.
     """
     n = int(time.shape[0])
     T = 1.0 / rate
@@ -289,7 +291,7 @@ def analyse_timing(
         steps = _regular(summary.min, summary.max, summary.std, T)
     if steps is None:
         steps = _steps(np.diff(time) if dt is None else dt, T)
-    bad_rows = _nonfinite_rows(values, n)
+    bad_rows = np.zeros(n, dtype=bool) if finite else _nonfinite_rows(values, n)
     first_bad = _first(bad_rows)
     bad_channel = None
     if first_bad is not None:

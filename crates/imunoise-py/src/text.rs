@@ -11,13 +11,14 @@ use pyo3::prelude::*;
 /// `None` for runs of blanks. With `whole`, all of `data` is parsed; else
 /// only up to its last line end (one block of a stream).
 ///
-/// Returns `(out, rows, consumed, lines)`: `out` is `(columns, lines)`
+/// Returns `(out, rows, consumed, lines, finite)`: `out` is `(columns, lines)`
 /// float64, allocated by numpy (with its huge-page advice: a large table
 /// then takes a page fault every 2 MiB, not every 4 KiB), its first
 /// `columns * rows` values the columns, each contiguous (fewer rows than
 /// lines when there are blank lines); the bytes parsed and the lines they
-/// held.
+/// held; whether every value is finite (no null, `nan` or `inf` field).
 #[pyfunction]
+#[allow(clippy::type_complexity)]
 #[pyo3(signature = (data, columns, delimiter=None, first_line=1, whole=true))]
 pub fn parse_text<'py>(
     py: Python<'py>,
@@ -26,7 +27,7 @@ pub fn parse_text<'py>(
     delimiter: Option<u8>,
     first_line: usize,
     whole: bool,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, usize, usize, usize)> {
+) -> PyResult<(Bound<'py, PyArray2<f64>>, usize, usize, usize, bool)> {
     let bytes = data.as_slice()?;
     let layout = Layout {
         delimiter: delimiter.map_or(Delimiter::Blanks, Delimiter::Byte),
@@ -35,11 +36,11 @@ pub fn parse_text<'py>(
     };
     let plan = py.detach(|| text::Plan::new(bytes, whole));
     let out = PyArray2::<f64>::zeros(py, [columns, plan.lines], false);
-    let rows = {
+    let parsed = {
         let mut rw = out.readwrite();
         let values = rw.as_slice_mut()?;
         py.detach(|| plan.parse_into(bytes, &layout, first_line, values))
             .map_err(|e| to_py(&e))?
     };
-    Ok((out, rows, plan.consumed, plan.lines))
+    Ok((out, parsed.rows, plan.consumed, plan.lines, parsed.finite))
 }

@@ -186,6 +186,8 @@ class Table:
     ``where(i)``: where sample ``i`` is in the file, for messages.
     ``owned``: the arrays are buffers the reader made (not a caller's memory
     nor a file's map), so the Recording may keep them without a copy.
+    ``finite``: the reader knows every array holds only finite values (the
+    text parser sees each one), so the timing report need not look.
     """
 
     path: str
@@ -203,6 +205,7 @@ class Table:
     notes: list[str] = field(default_factory=list)
     meta: dict[str, Any] = field(default_factory=dict)
     owned: bool = False
+    finite: bool = False
 
 
 @dataclass
@@ -662,7 +665,10 @@ def build(
             f"{table.path}: no channel to read (columns: {', '.join(table.names)}); "
             "choose with columns="
         )
-    values, channels = _values(table, picks, _units(table, picks, given, notes))
+    units = _units(table, picks, given, notes)
+    values, channels = _values(table, picks, units)
+    # Finite values stay finite under a factor of at most 1 (|v * f| <= |v|).
+    finite = table.finite and all(u is None or abs(u.factor) <= 1.0 for u in units)
     stamps, summary = (None, None)
     if time_index is not None:
         stamps, summary = _time(table, time_index, time_unit, notes)
@@ -675,7 +681,7 @@ def build(
             _refuse_backward(table, time, np.diff(time))
     actions: list[str] = []
     if fill != "keep":
-        summary = None
+        summary, finite = None, False
         time, values, actions = fill_samples(time, values, nominal, fill, table.where)
         if time.shape[0] == 0:
             raise ReadError(f"{table.path}: no sample left after fill={fill!r}")
@@ -689,6 +695,7 @@ def build(
         timestamps=stamps is not None,
         actions=actions,
         summary=summary,
+        finite=finite,
     )
     meta = dict(table.meta)
     if time_index is not None:

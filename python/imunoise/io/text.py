@@ -288,15 +288,17 @@ def _parse_error(path: Path, layout: dict[str, Any], col_names: list[str], e: An
     )
 
 
-def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndarray[Any, Any]:
-    """Every column, ``(columns, rows)`` float64, parsed by the core on all cores.
+def _native(
+    path: Path, layout: dict[str, Any], col_names: list[str]
+) -> tuple[np.ndarray[Any, Any], bool]:
+    """Every column, ``(columns, rows)`` float64, parsed on all cores, and whether all are finite.
 
     The file is memory-mapped read-only (never modified); its pages are the
     system's file cache, shared, and let go with the map when parsing ends.
     """
     data = np.memmap(path, dtype=np.uint8, mode="r")
     try:
-        out, rows, _, _ = _core.parse_text(
+        out, rows, _, _, finite = _core.parse_text(
             data[layout["offset"] :],
             len(col_names),
             _delimiter(layout),
@@ -306,7 +308,7 @@ def _native(path: Path, layout: dict[str, Any], col_names: list[str]) -> np.ndar
         raise _parse_error(path, layout, col_names, e) from None
     finally:
         del data
-    return _rows(out, rows)
+    return _rows(out, rows), finite
 
 
 def _rows(out: np.ndarray[Any, Any], rows: int) -> np.ndarray[Any, Any]:
@@ -369,7 +371,7 @@ def _native_blocks(
             if have == 0:
                 return
             try:
-                out, rows, used, lines = _core.parse_text(
+                out, rows, used, lines, _ = _core.parse_text(
                     buf[:have], len(col_names), delim, first_line=line, whole=eof
                 )
             except TextParseError as e:
@@ -443,28 +445,34 @@ def read_table(path: Path) -> Table:
     col_names = _col_names(layout)
     keep = kept(layout)
     arrays: list[np.ndarray[Any, Any] | Chunked]
+    finite = False
     if layout["quotes"]:
         columns = _arrow(path, layout, col_names)
         arrays = [columns[j] for j in keep]
         rows = columns[0].shape[0]
     else:
-        block = _native(path, layout, col_names)
+        block, finite = _native(path, layout, col_names)
         arrays = [block[j] for j in keep]
         rows = block.shape[1]
     if rows == 0:
         what = "a header only" if names is not None else "no data lines"
         raise ReadError(f"{path}: {what}, no samples; give a log with samples")
-    return table_of(path, layout, arrays)
+    return table_of(path, layout, arrays, finite=finite)
 
 
 def table_of(
-    path: Path, layout: dict[str, Any], arrays: list[np.ndarray[Any, Any] | Chunked]
+    path: Path,
+    layout: dict[str, Any],
+    arrays: list[np.ndarray[Any, Any] | Chunked],
+    *,
+    finite: bool = False,
 ) -> Table:
     """The :class:`Table` of the kept columns' ``arrays`` (all rows, or a streamed head).
 
     Names, units row, the time unit it states, and line numbers for
     messages, from ``layout`` (:func:`sniff`); the arrays are the reader's
-    own (``owned``).
+    own (``owned``). ``finite``: the parser found no null, NaN nor
+    infinity in them.
     """
     names = layout["names"]
     col_names = _col_names(layout)
@@ -480,6 +488,7 @@ def table_of(
         units=units,
         where=lambda i: f"line {skip + i + 1}",
         owned=True,
+        finite=finite,
         meta={
             "delimiter": "whitespace" if layout["delim"] == " " else layout["delim"],
             "header": names is not None,

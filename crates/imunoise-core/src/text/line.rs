@@ -12,21 +12,30 @@ const NULLS: [&[u8]; 6] = [b"NA", b"N/A", b"null", b"NULL", b"None", b"-nan"];
 /// Longest excerpt of a line quoted in an error.
 const EXCERPT: usize = 80;
 
+/// The exponent bits of an `f64`: all set in a NaN or an infinity.
+const EXPONENT: u64 = 0x7FF0_0000_0000_0000;
+
 /// Parse the lines of `piece` (which starts line `line` of the file) into
-/// `cols[j][row]`; the number of rows written (blank lines are skipped).
+/// `cols[j][row]`; the number of rows written (blank lines are skipped) and
+/// whether every value is finite (no NaN, no infinity).
 pub(super) fn parse_piece(
     piece: &[u8],
     layout: &Layout,
     cols: &mut [&mut [f64]],
     mut line: usize,
-) -> Result<usize, Error> {
+) -> Result<(usize, bool), Error> {
     let mut pos = 0;
     let mut row = 0;
+    // The OR of every value's exponent bits with all of them set: a bit on
+    // the path of each field, cheaper than a pass over the table after.
+    let mut nonfinite = 0;
     let blanks = layout.delimiter == Delimiter::Blanks;
     while pos < piece.len() {
         let start = pos;
         if let Delimiter::Byte(d) = layout.delimiter {
-            if let Some(next) = plain_line(piece, pos, d, layout.trailing, cols, row) {
+            if let Some(next) =
+                plain_line(piece, pos, d, layout.trailing, cols, row, &mut nonfinite)
+            {
                 pos = next;
                 row += 1;
                 line += 1;
@@ -56,6 +65,7 @@ pub(super) fn parse_piece(
                     field: text,
                 })?;
             col[row] = value;
+            nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
             pos += used;
         }
         pos =
@@ -63,7 +73,7 @@ pub(super) fn parse_piece(
         row += 1;
         line += 1;
     }
-    Ok(row)
+    Ok((row, nonfinite == 0))
 }
 
 /// The common line, numbers separated by `d`, parsed straight through;
@@ -77,11 +87,13 @@ fn plain_line(
     trailing: bool,
     cols: &mut [&mut [f64]],
     row: usize,
+    nonfinite: &mut u64,
 ) -> Option<usize> {
     let last = cols.len() - 1;
     for (j, col) in cols.iter_mut().enumerate() {
         let (value, end) = parse_number(s, pos)?;
         col[row] = value;
+        *nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
         pos = end;
         if j < last {
             if s.get(pos) != Some(&d) {

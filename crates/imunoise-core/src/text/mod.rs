@@ -65,6 +65,17 @@ pub struct Parsed {
     /// Lines parsed, blank lines included (the line number of the next
     /// block is `first_line + lines`).
     pub lines: usize,
+    /// Every value is finite: no field was a null, `nan` or `inf`.
+    pub finite: bool,
+}
+
+/// What [`Plan::parse_into`] wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rows {
+    /// Data rows (blank lines are not rows).
+    pub rows: usize,
+    /// Every value is finite (no NaN, no infinity): a caller need not look.
+    pub finite: bool,
 }
 
 impl Parsed {
@@ -94,13 +105,14 @@ pub fn parse(
     let plan = Plan::new(data, whole);
     // Zeroed memory comes from the system lazily: no pass to clear it.
     let mut values = vec![0.0; layout.columns * plan.lines];
-    let rows = plan.parse_into(data, layout, first_line, &mut values)?;
+    let Rows { rows, finite } = plan.parse_into(data, layout, first_line, &mut values)?;
     values.truncate(layout.columns * rows);
     Ok(Parsed {
         rows,
         values,
         consumed: plan.consumed,
         lines: plan.lines,
+        finite,
     })
 }
 
@@ -141,16 +153,17 @@ impl Plan {
     }
 
     /// Parse the planned text of `data` into `out` (`columns * lines`
-    /// values: column `j` at `out[j * lines..]`); the rows parsed. Blank
-    /// lines leave fewer rows than lines: then the columns are moved up to
-    /// be contiguous, column `j` at `out[j * rows..(j + 1) * rows]`.
+    /// values: column `j` at `out[j * lines..]`); the rows parsed, and
+    /// whether all values are finite. Blank lines leave fewer rows than
+    /// lines: then the columns are moved up to be contiguous, column `j` at
+    /// `out[j * rows..(j + 1) * rows]`.
     pub fn parse_into(
         &self,
         data: &[u8],
         layout: &Layout,
         first_line: usize,
         out: &mut [f64],
-    ) -> Result<usize, Error> {
+    ) -> Result<Rows, Error> {
         let k = layout.columns;
         if k == 0 {
             return Err(Error::InvalidParameter(
@@ -187,21 +200,27 @@ impl Plan {
             starts.push(line);
             line += c;
         }
-        let rows: Vec<Result<usize, Error>> = pieces
+        let rows: Vec<Result<(usize, bool), Error>> = pieces
             .par_iter()
             .zip(slots.into_par_iter())
             .zip(starts.par_iter())
             .map(|((piece, mut cols), &start)| line::parse_piece(piece, layout, &mut cols, start))
             .collect();
         let mut per_piece = Vec::with_capacity(rows.len());
+        let mut finite = true;
         for r in rows {
-            per_piece.push(r?); // the first error in file order
+            let (n, f) = r?; // the first error in file order
+            per_piece.push(n);
+            finite &= f;
         }
         let total: usize = per_piece.iter().sum();
         if total < self.lines {
             compact(out, self.lines, &self.counts, &per_piece);
         }
-        Ok(total)
+        Ok(Rows {
+            rows: total,
+            finite,
+        })
     }
 }
 

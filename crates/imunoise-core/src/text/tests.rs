@@ -46,6 +46,7 @@ fn nulls_are_nan_and_blank_lines_skipped() {
     let out = parse(text, &csv(2), 1, true).unwrap();
     assert_eq!(out.rows, 9);
     assert_eq!(out.lines, 11);
+    assert!(!out.finite);
     assert_eq!(
         out.column(0),
         &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
@@ -195,6 +196,25 @@ fn an_error_past_the_first_piece_names_its_own_line() {
 }
 
 #[test]
+fn the_parse_says_whether_every_value_is_finite() {
+    // The fast path's numbers, the general path's, then one non-finite
+    // value anywhere (fast path: `inf`; general path: a null) in a later piece.
+    let (text, _) = table(100_000, 0);
+    assert!(parse(text.as_bytes(), &csv(3), 1, true).unwrap().finite);
+    assert!(
+        parse(b"1,+2,3\n4, 5 ,6\n", &csv(3), 1, true)
+            .unwrap()
+            .finite
+    );
+    for bad in ["inf", "-Infinity", "nan", "NA", " null ", ""] {
+        let t = format!("{text}1.5,{bad},2.5\n");
+        let out = parse(t.as_bytes(), &csv(3), 1, true).unwrap();
+        assert_eq!(out.rows, 100_001);
+        assert!(!out.finite, "{bad:?}");
+    }
+}
+
+#[test]
 fn empty_input_has_no_rows() {
     let out = parse(b"", &csv(2), 1, true).unwrap();
     assert_eq!((out.rows, out.lines, out.values.len()), (0, 0, 0));
@@ -207,7 +227,7 @@ fn a_plan_parses_into_the_callers_buffer() {
     assert_eq!((plan.lines, plan.consumed), (4, data.len()));
     let mut out = vec![f64::NAN; 2 * plan.lines];
     let rows = plan.parse_into(data, &csv(2), 1, &mut out).unwrap();
-    assert_eq!(rows, 3);
+    assert_eq!((rows.rows, rows.finite), (3, true));
     assert_eq!(&out[..6], &[1.0, 3.0, 5.0, 2.0, 4.0, 6.0]);
     let mut short = vec![0.0; 3];
     assert!(matches!(
