@@ -248,10 +248,13 @@ fn count_lines(piece: &[u8]) -> usize {
     ends + usize::from(piece.last().is_some_and(|&b| b != b'\n'))
 }
 
-/// Piece boundaries: about `4 * threads` pieces of at least [`MIN_PIECE`]
-/// bytes, each ending just after a line end (the last at the end of `data`).
+/// Piece boundaries: about `16 * threads` pieces of at least [`MIN_PIECE`]
+/// bytes, each ending just after a line end (the last at the end of
+/// `data`). Small pieces keep every core busy to the end: a core held up
+/// by another process leaves at most one small piece for the others to
+/// wait on.
 fn piece_bounds(data: &[u8], threads: usize) -> Vec<usize> {
-    let n = (data.len() / MIN_PIECE).clamp(1, 4 * threads.max(1));
+    let n = (data.len() / MIN_PIECE).clamp(1, 16 * threads.max(1));
     let mut bounds = vec![0];
     for i in 1..n {
         let nominal = (data.len() * i / n).max(*bounds.last().unwrap_or(&0));

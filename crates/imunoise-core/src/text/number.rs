@@ -98,12 +98,14 @@ fn value(t: u64, n: usize) -> u64 {
 }
 
 /// The eight-digit number whose digits (0..=9, the most significant
-/// first) are the bytes of `v`, lowest byte first.
+/// first) are the bytes of `v`, lowest byte first: three multiplications,
+/// each joining neighbours (digits into pairs, pairs into fours, fours
+/// into the eight), the shift after each dropping the lower partial sums.
 #[inline(always)]
 fn swar(v: u64) -> u64 {
-    let v = (v.wrapping_mul(10) + (v >> 8)) & 0x00FF_00FF_00FF_00FF;
-    let v = (v.wrapping_mul(100) + (v >> 16)) & 0x0000_FFFF_0000_FFFF;
-    (v.wrapping_mul(10_000) + (v >> 32)) & 0xFFFF_FFFF
+    let v = v.wrapping_mul(10 << 8 | 1) >> 8;
+    let v = (v & 0x00FF_00FF_00FF_00FF).wrapping_mul(100 << 16 | 1) >> 16;
+    (v & 0x0000_FFFF_0000_FFFF).wrapping_mul(10_000 << 32 | 1) >> 32
 }
 
 /// `(-1)^neg * mant * 10^exp` for `mant <= 2^53` and `|exp| <= 22`: one
