@@ -18,20 +18,10 @@ import argparse
 import os
 import sys
 import tempfile
-import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-
-
-def best(fn, runs: int) -> float:
-    """The best wall time of ``runs`` calls of ``fn``, s."""
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -42,6 +32,10 @@ def main() -> None:
     args = ap.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import analyze
+    from read import best as best_of
+
+    def best(fn: Callable[[], object], runs: int) -> float:
+        return best_of(fn, runs)[0]
 
     if not args.file.exists():
         analyze.make_log(args.file)
