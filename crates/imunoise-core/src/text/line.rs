@@ -1,7 +1,7 @@
 //! One piece of a text table: its lines, field by field, into the rows of
 //! every column.
 
-use super::number::parse_number;
+use super::number::{parse_field, parse_number};
 use super::{Delimiter, Layout};
 use crate::Error;
 
@@ -90,17 +90,22 @@ fn plain_line(
     nonfinite: &mut u64,
 ) -> Option<usize> {
     let last = cols.len() - 1;
+    let mut term = 0;
     for (j, col) in cols.iter_mut().enumerate() {
-        let (value, end) = parse_number(s, pos)?;
+        let (value, end, next) = parse_field(s, pos)?;
         col[row] = value;
         *nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
         pos = end;
+        term = next;
         if j < last {
-            if s.get(pos) != Some(&d) {
+            if term != d {
                 return None;
             }
             pos += 1;
         }
+    }
+    if term == b'\n' && !trailing {
+        return Some(pos + 1); // the byte after the number, in hand already
     }
     if trailing && s.get(pos) == Some(&d) {
         pos += 1;

@@ -55,7 +55,22 @@ const TOPS: u64 = 0x8080_8080_8080_8080;
 /// starts there.
 #[inline(always)]
 pub(super) fn parse_number(s: &[u8], at: usize) -> Option<(f64, usize)> {
-    words(s, at).or_else(|| general(s, at))
+    parse_field(s, at).map(|(v, end, _)| (v, end))
+}
+
+/// [`parse_number`], and the byte after the number (0 at the end of `s`):
+/// the word path has it in a register already, which saves the caller a
+/// load and a bounds check per field.
+#[inline(always)]
+pub(super) fn parse_field(s: &[u8], at: usize) -> Option<(f64, usize, u8)> {
+    words(s, at)
+        .or_else(|| general(s, at).map(|(v, end)| (v, end, s.get(end).copied().unwrap_or(0))))
+}
+
+/// The byte `k` (0 to 7) of the word `t` (`w ^ '0'`), as it was in the text.
+#[inline(always)]
+fn byte(t: u64, k: usize) -> u8 {
+    (t >> (8 * k)) as u8 ^ b'0'
 }
 
 /// Every other number: digit by digit, then `fast-float2`.
@@ -132,7 +147,7 @@ fn exact(mant: u64, exp: i64, neg: bool) -> f64 {
 /// (`00002895`, `81096,0.`): the digits are then one run, converted a
 /// word at a time.
 #[inline(always)]
-fn words(s: &[u8], at: usize) -> Option<(f64, usize)> {
+fn words(s: &[u8], at: usize) -> Option<(f64, usize, u8)> {
     let neg = *s.get(at)? == b'-';
     let start = at + usize::from(neg);
     let t0 = word(s, start)? ^ ZEROS;
@@ -144,7 +159,7 @@ fn words(s: &[u8], at: usize) -> Option<(f64, usize)> {
         (0, 2, word(s, start + 2)? ^ ZEROS)
     } else {
         let point = leading(t0);
-        if (t0 >> (8 * (point % 8))) as u8 != b'.' ^ b'0' || point == 8 {
+        if point == 8 || byte(t0, point) != b'.' {
             return integer(s, start, t0, point, neg);
         }
         let below = (1u64 << (8 * point)) - 1;
@@ -152,38 +167,49 @@ fn words(s: &[u8], at: usize) -> Option<(f64, usize)> {
         (point, 1, (t0 & below) | ((t0 >> 8) & !below) | (next << 56))
     };
     let n0 = leading(d0);
-    let (mant, digits) = if n0 < 8 {
-        (value(d0, n0), n0)
+    let (mant, digits, term) = if n0 < 8 {
+        (value(d0, n0), n0, byte(d0, n0))
     } else {
         let d1 = word(s, start + skip + 8)? ^ ZEROS;
         let n1 = leading(d1);
         if n1 == 8 {
             return None; // more than sixteen digits
         }
-        (swar(d0) * POW10_U64[n1] + value(d1, n1), 8 + n1)
+        (
+            swar(d0) * POW10_U64[n1] + value(d1, n1),
+            8 + n1,
+            byte(d1, n1),
+        )
     };
     let i = start + skip + digits;
     if digits == 0 {
         return None; // no digits: not a number, or `nan`, `inf`, `.`
     }
-    finish(s, mant, point as i64 - digits as i64, i, neg)
+    finish(s, mant, point as i64 - digits as i64, i, term, neg)
 }
 
 /// An integer part with no point after it: `t0` the word at `start`,
 /// `point` its leading digits (8: too long for this path).
 #[inline(always)]
-fn integer(s: &[u8], start: usize, t0: u64, point: usize, neg: bool) -> Option<(f64, usize)> {
+fn integer(s: &[u8], start: usize, t0: u64, point: usize, neg: bool) -> Option<(f64, usize, u8)> {
     if point == 0 || point == 8 {
         return None; // not a number (`nan`, `+1`), or a long integer part
     }
-    finish(s, value(t0, point), 0, start + point, neg)
+    finish(s, value(t0, point), 0, start + point, byte(t0, point), neg)
 }
 
 /// The value of `mant * 10^exp`, its exponent part (if one follows at
-/// `s[i]`) applied, and where the number ends.
+/// `s[i]`, which is `term`) applied, where the number ends and the byte there.
 #[inline(always)]
-fn finish(s: &[u8], mant: u64, mut exp: i64, mut i: usize, neg: bool) -> Option<(f64, usize)> {
-    if s.get(i).is_some_and(|&b| b | 0x20 == b'e') {
+fn finish(
+    s: &[u8],
+    mant: u64,
+    mut exp: i64,
+    mut i: usize,
+    mut term: u8,
+    neg: bool,
+) -> Option<(f64, usize, u8)> {
+    if term | 0x20 == b'e' {
         let sign = s.get(i + 1).copied();
         let j = i + 1 + usize::from(matches!(sign, Some(b'-' | b'+')));
         let t = word(s, j)? ^ ZEROS;
@@ -194,11 +220,12 @@ fn finish(s: &[u8], mant: u64, mut exp: i64, mut i: usize, neg: bool) -> Option<
         let e = value(t, n) as i64;
         exp += if sign == Some(b'-') { -e } else { e };
         i = j + n;
+        term = byte(t, n);
     }
     if mant > 1 << 53 || !(-22..=22).contains(&exp) {
         return None;
     }
-    Some((exact(mant, exp, neg), i))
+    Some((exact(mant, exp, neg), i, term))
 }
 
 /// Eight ASCII digits at `s[i..i + 8]` as one number, if all eight are digits.
