@@ -92,9 +92,11 @@ fn plain_line(
     let last = cols.len() - 1;
     let mut term = 0;
     for (j, col) in cols.iter_mut().enumerate() {
-        let (value, end, next) = parse_field(s, pos)?;
+        let (value, end, next, general) = parse_field(s, pos)?;
         col[row] = value;
-        *nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
+        if general {
+            *nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
+        }
         pos = end;
         term = next;
         if j < last {

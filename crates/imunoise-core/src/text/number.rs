@@ -55,16 +55,20 @@ const TOPS: u64 = 0x8080_8080_8080_8080;
 /// starts there.
 #[inline(always)]
 pub(super) fn parse_number(s: &[u8], at: usize) -> Option<(f64, usize)> {
-    parse_field(s, at).map(|(v, end, _)| (v, end))
+    parse_field(s, at).map(|(v, end, _, _)| (v, end))
 }
 
-/// [`parse_number`], and the byte after the number (0 at the end of `s`):
-/// the word path has it in a register already, which saves the caller a
-/// load and a bounds check per field.
+/// [`parse_number`], the byte after the number (0 at the end of `s`), and
+/// whether the value may be non-finite: the word path has the byte in a
+/// register already, which saves the caller a load and a bounds check per
+/// field, and its values are always finite (at most 2^53 times at most
+/// 10^22), so only the general path's need a look.
 #[inline(always)]
-pub(super) fn parse_field(s: &[u8], at: usize) -> Option<(f64, usize, u8)> {
-    words(s, at)
-        .or_else(|| general(s, at).map(|(v, end)| (v, end, s.get(end).copied().unwrap_or(0))))
+pub(super) fn parse_field(s: &[u8], at: usize) -> Option<(f64, usize, u8, bool)> {
+    match words(s, at) {
+        Some((v, end, term)) => Some((v, end, term, false)),
+        None => general(s, at).map(|(v, end)| (v, end, s.get(end).copied().unwrap_or(0), true)),
+    }
 }
 
 /// The byte `k` (0 to 7) of the word `t` (`w ^ '0'`), as it was in the text.
@@ -219,10 +223,14 @@ fn finish(
         }
         let e = value(t, n) as i64;
         exp += if sign == Some(b'-') { -e } else { e };
+        if !(-22..=22).contains(&exp) {
+            return None; // beyond the exact powers of ten
+        }
         i = j + n;
         term = byte(t, n);
     }
-    if mant > 1 << 53 || !(-22..=22).contains(&exp) {
+    // Without an exponent part, `exp` is within -16..=7 already.
+    if mant > 1 << 53 {
         return None;
     }
     Some((exact(mant, exp, neg), i, term))
