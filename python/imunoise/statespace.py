@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import linalg
 
 from imunoise.errors import InvalidParameterError, ShapeError
 
@@ -163,6 +162,9 @@ class StateSpace:
         h[0, 0] = 1.0
         if P0 is None:
             if np.max(np.abs(np.linalg.eigvals(a))) < 1.0:
+                # scipy.linalg loads here, not with the package (a quarter second).
+                from scipy import linalg  # noqa: PLC0415
+
                 p0: Any = linalg.solve_discrete_lyapunov(a, qm)
                 p0 = (p0 + p0.T) / 2.0
             else:
