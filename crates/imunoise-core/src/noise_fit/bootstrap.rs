@@ -58,7 +58,7 @@ pub fn refit(
 ///
 /// The points run in parallel; each walks through the repetitions in the
 /// order of its group's uniforms
-/// ([`chi2_quantiles_sorted`](crate::special::inverse::chi2_quantiles_sorted)),
+/// ([`chi2_quantiles_sorted`]),
 /// which is sorted once per group.
 pub fn quantiles(
     u: ArrayView2<'_, f64>,

@@ -13,15 +13,20 @@
 //!   the asymptotic series, `x^(a-1) e^-x = q Gamma(a)`;
 //! * the step: with `P(x0)` and the density `p(x0)` known, the increment
 //!   `P(x0 + h) - P(x0) = p(x0) int_0^h exp(psi(s)) ds`, where
-//!   `psi(s) = (a - 1) ln(1 + s / x0) - s` has an exact Taylor series, is a
-//!   polynomial in `h` (degree [`ORDER`] + 1, its coefficients by the
-//!   recurrence of the exponential of a series); Newton's method on that
-//!   polynomial gives `h` with no further evaluation of `P`. Its last term
-//!   bounds the truncation error: when that is below 1e-16 of `x` the step
-//!   is the answer, otherwise the step is taken and `P` evaluated again.
-//!   A start a few per cent out thus costs one or two evaluations (a
-//!   Halley step is the degree-2 case of this). A bracket of the root
-//!   guards every step, with bisection when a step leaves it.
+//!   `psi(s) = (a - 1) ln(1 + s / x0) - s`, is a polynomial in `h` (degree
+//!   [`ORDER`] + 1; `exp(psi)` solves a first-order linear equation, so its
+//!   Taylor coefficients follow a three-term recurrence). Halley's method
+//!   on that polynomial gives `h` with no further evaluation of `P`. Its
+//!   last terms bound the truncation error: when that is below 1e-16 of
+//!   `x` the step is the answer, otherwise the step is taken and `P`
+//!   evaluated again. A start a few per cent out thus costs one or two
+//!   evaluations. A bracket of the root guards every step, with bisection
+//!   when a step leaves it.
+//!
+//! [`chi2_quantiles_sorted`] gives one law's quantiles at many sorted
+//! probabilities (a bootstrap's uniforms) without evaluating `P` at
+//! most of them: from a root, the next one is a step of the same series
+//! (see there).
 //!
 //! ```
 //! use imunoise_core::special::{gamma, inverse};
@@ -376,6 +381,12 @@ impl Walk {
     fn reach(&mut self, u: f64, h0: Option<f64>) -> Option<f64> {
         let delta = (u - self.u0) / self.p0;
         let h0 = h0.unwrap_or_else(|| self.ex.guess(delta));
+        // The series' last term at the start already tells a step that
+        // cannot pass (with a margin of 4 for the start being off).
+        let last = (self.ex.e[ORDER] * h0.powi(ORDER as i32 + 1)).abs() * RECIPROCAL[ORDER + 1];
+        if last > 4e-18 * (self.ex.x0 + h0) {
+            return None;
+        }
         let st = self.ex.solve(delta, h0)?;
         let x = self.ex.x0 + st.h;
         (st.err <= 1e-18 * x && x > 0.0).then(|| {
@@ -434,13 +445,17 @@ fn walk_to(a: f64, walk: &mut Option<Walk>, u: f64) -> f64 {
 /// freedom into `out[i]`, for the `i` of `order`, which must list the
 /// indices of `u` by increasing `u` (NaN-free).
 ///
-/// The same numbers as [`chi2_quantile`] element by element (to about
-/// 1e-15 relative), about ten times faster on many probabilities: from
-/// the root at the median of `u`, each next root up and down is one step
-/// of the series of [`step`] from the one before (the density there comes
-/// from the same series), with no evaluation of `P`. A full solve starts
-/// the walk again where a step would lose digits, and each time the tail
-/// probability has fallen tenfold.
+/// The same numbers as [`chi2_quantile`] element by element (4e-14
+/// apart at most; both carry the last digits of `P`), three to five times
+/// faster on a bootstrap's 200 uniforms: from the root at the median of
+/// `u`, each next root up and down comes from the Taylor series of `P`
+/// about an earlier root (the polynomial of the module notes, solved by
+/// Halley's method), with no evaluation of `P`. The series is rebuilt at
+/// the last root (its density from the formula) when its truncation error
+/// would pass 1e-18 of `x`, every five to ten roots; a full solve starts
+/// the walk again where even that does not reach, and each time the tail
+/// probability has fallen twentyfold, so that the walk's error in `P`
+/// stays a few 1e-16 of the tail.
 ///
 /// ```
 /// use imunoise_core::special::inverse;
