@@ -107,14 +107,9 @@ pub fn steps(t: &[f64]) -> Steps {
     } else {
         0.0
     };
-    let first_nonfinite = t
-        .par_chunks(CHUNK)
-        .enumerate()
-        .find_first(|(_, c)| c.iter().any(|v| !v.is_finite()))
-        .and_then(|(k, c)| c.iter().position(|v| !v.is_finite()).map(|i| k * CHUNK + i));
     if n < 2 {
         return Steps {
-            first_nonfinite,
+            first_nonfinite: t.iter().position(|v| !v.is_finite()),
             ..Steps::empty(shift)
         };
     }
@@ -127,11 +122,7 @@ pub fn steps(t: &[f64]) -> Steps {
             part(&t[lo..=hi], lo, shift)
         })
         .collect();
-    let whole = parts.into_iter().fold(Steps::empty(shift), Steps::merge);
-    Steps {
-        first_nonfinite,
-        ..whole
-    }
+    parts.into_iter().fold(Steps::empty(shift), Steps::merge)
 }
 
 /// The steps of `t` (its `len - 1` steps), the first being step `offset`
@@ -166,6 +157,13 @@ fn part(t: &[f64], offset: usize, shift: f64) -> Steps {
     out.min = lo.iter().copied().fold(f64::INFINITY, f64::min);
     out.max = hi.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     out.backward = back;
+    // The stamps again, from the cache: an OR over them runs on vectors.
+    let bad = t.iter().fold(0u64, |bad, v| {
+        bad | u64::from(v.to_bits() & EXPONENT == EXPONENT)
+    });
+    if bad != 0 {
+        out.first_nonfinite = t.iter().position(|v| !v.is_finite()).map(|i| i + offset);
+    }
     if back > 0 {
         out.first_backward = t
             .windows(2)

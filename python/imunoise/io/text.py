@@ -14,10 +14,12 @@ Recording's values without another copy when the channels are adjacent
 columns. Numbers are correctly rounded (the same float64 as ``strtod``);
 empty fields and ``nan``, ``NA``, ``null``... become NaN; a field holding
 text, or a line with another number of fields, is refused with its line and
-column. A file whose data lines hold quotes goes to pyarrow's CSV reader.
+column. The parser also says whether every value is finite, and the
+timing report then does not look at the samples again (``Table.finite``).
+A file whose data lines hold quotes goes to pyarrow's CSV reader.
 Why not pyarrow for all: on two cores it reads a 1e7-row IMU log at about
 250 MB/s, slower than pandas; the numbers-only parser is several times
-faster (``benchmarks/read.py``).
+faster (``benchmarks/read.py``, ``benchmarks/read_small.py``).
 
 >>> import tempfile, pathlib, imunoise
 >>> p = pathlib.Path(tempfile.mkdtemp()) / "log.csv"

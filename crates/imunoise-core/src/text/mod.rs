@@ -10,7 +10,9 @@
 //! a null token (`nan`, `NA`, `N/A`, `null`, `None`, ...) becomes NaN;
 //! anything else is an [`Error::NotANumber`] naming its line and column,
 //! and a line with too few or too many fields an [`Error::FieldCount`].
-//! Blank lines are skipped; `\r\n` line ends are accepted.
+//! Blank lines are skipped; `\r\n` line ends are accepted. The parse also
+//! says whether every value is finite ([`Parsed::finite`]), so that a
+//! caller need not make another pass over the table to find out.
 //!
 //! Quoting is not handled here: a file with quoted fields goes to a general
 //! CSV reader. The layout (delimiter, number of columns, where the data
