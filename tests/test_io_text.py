@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -173,6 +174,12 @@ BAD_TEXT = {
         r"timestamps go backwards at line 5 .*--fill drop",
     ),
     "no_rate.csv": ("gx\n1\n2\n3\n", ReadError, r"no timestamps and no rate .*--rate HZ"),
+    "nan_stamp.csv": (
+        "t,gx\n0,1\n0.1,1\nnan,1\n0.3,1\n",
+        ReadError,
+        r"timestamp at line 4 \(column 't'\) is nan",
+    ),
+    "stuck_clock.csv": ("t,gx\n5,1\n5,1\n5,1\n", ReadError, "timestamps never advance"),
 }
 
 
@@ -291,3 +298,43 @@ def test_two_columns_read_as_one_channel_without_an_exact_name_are_refused(
     f.write_text("t,gyro_x,omega_x\n0,1,2\n0.01,4,5\n0.02,7,8\n")
     with pytest.raises(InvalidParameterError, match=r"gx given to more than one column"):
         imunoise.read(f, gyro_units="rad/s")
+
+
+def _stamped(path: Path, t: np.ndarray) -> Path:
+    """A two-column log ``t,gx`` with the stamps ``t`` (s) printed to 9 digits."""
+    np.savetxt(
+        path,
+        np.column_stack([t, np.zeros_like(t)]),
+        delimiter=",",
+        fmt="%.9g",
+        header="t,gx",
+        comments="",
+    )
+    return path
+
+
+@pytest.mark.parametrize("jitter", [0.0, 2e-4])
+def test_rate_from_stamps_is_that_of_the_median_step(tmp_path: Path, jitter: float) -> None:
+    # Without jitter the extremes of the steps decide the rate (no median is
+    # taken); with it they do not, and the median is. Either way the rate is
+    # 1 / median step to 9 digits, the median taken here by numpy.
+    k = np.arange(20_000)
+    t = k / 100.0 + RNG.uniform(-jitter, jitter, k.size)
+    rec = imunoise.read(_stamped(tmp_path / "log.csv", t), gyro_units="rad/s")
+    dt = np.diff(rec.time)
+    assert rec.rate == float(f"{1.0 / np.median(dt[dt > 0]):.9g}")
+    assert rec.timing.rate_source == "timestamps"
+    assert rec.timing.jitter == pytest.approx(np.std(dt), rel=1e-9, abs=1e-15)
+    assert rec.timing.max_jitter == pytest.approx(np.max(np.abs(dt - 1 / rec.rate)), rel=1e-12)
+    # Each case takes its own path: the extremes agree on the rate only without jitter.
+    assert (f"{1 / dt.min():.9g}" == f"{1 / dt.max():.9g}") is (jitter == 0.0)
+
+
+def test_a_rate_given_far_from_the_stamps_is_warned_with_theirs(tmp_path: Path) -> None:
+    f = _stamped(tmp_path / "log.csv", np.arange(1000) / 100.0)
+    with pytest.warns(UserWarning, match=r"50 Hz, is not that of the timestamps \(100 Hz"):
+        rec = imunoise.read(f, gyro_units="rad/s", rate=50.0)
+    assert rec.rate == 50.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert imunoise.read(f, gyro_units="rad/s", rate=101.0).rate == 101.0  # within 5 %
