@@ -291,8 +291,9 @@ def analyse_timing(
         steps = _regular(summary.min, summary.max, summary.std, T)
     if steps is None:
         steps = _steps(np.diff(time) if dt is None else dt, T)
-    bad_rows = np.zeros(n, dtype=bool) if finite else _nonfinite_rows(values, n)
-    first_bad = _first(bad_rows)
+    # The parser saw every value: no rows to look for.
+    bad_rows = None if finite else _nonfinite_rows(values, n)
+    first_bad = None if bad_rows is None else _first(bad_rows)
     bad_channel = None
     if first_bad is not None:
         bad_channel = names[int(np.argmax(~np.isfinite(values[first_bad])))]
@@ -305,7 +306,7 @@ def analyse_timing(
         duration=duration,
         mean_rate=(n - 1) / duration if n > 1 and duration > 0 else math.nan,
         **steps,
-        nonfinite=int(np.count_nonzero(bad_rows)),
+        nonfinite=0 if bad_rows is None else int(np.count_nonzero(bad_rows)),
         first_nonfinite=first_bad,
         first_nonfinite_channel=bad_channel,
         actions=tuple(actions),

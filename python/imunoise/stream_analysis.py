@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
+from imunoise import _core
 from imunoise.analysis import (
     Analysis,
     identified,
@@ -140,7 +141,8 @@ class _Sums:
         block = np.concatenate((self.rest, c)) if self.rest.size else c
         m = block.shape[0] // self.win
         if m:
-            self.windows.append(block[: m * self.win].reshape(m, self.win, -1).mean(axis=1))
+            # The same 1 s averages as the in-memory static check's (the core's pass).
+            self.windows.append(_core.column_summary(block[: m * self.win], self.win)[4])
         self.rest = block[m * self.win :].copy()
 
 

@@ -84,6 +84,7 @@ from imunoise.units import parse_unit
 if TYPE_CHECKING:
     import os
     from collections.abc import Callable, Generator, Iterator, Mapping, Sequence
+    from typing import BinaryIO
 
     from imunoise.recording import Channel
 
@@ -229,16 +230,25 @@ def _sliced(table: Table, rows: int) -> _Plan:
 # -- npy -------------------------------------------------------------------------------------
 
 
+def _npy_header(f: BinaryIO) -> tuple[tuple[int, ...], bool, np.dtype[Any]]:
+    """``(shape, fortran_order, dtype)`` of the ``.npy`` file open at its start in ``f``.
+
+    Leaves ``f`` at the first byte of the data; ValueError when it is no
+    ``.npy`` header.
+    """
+    version = np.lib.format.read_magic(f)
+    read = (
+        np.lib.format.read_array_header_1_0
+        if version == (1, 0)
+        else np.lib.format.read_array_header_2_0
+    )
+    return read(f)
+
+
 def _npy(path: Path, rows: int) -> _Plan:
     with path.open("rb") as f:
         try:
-            version = np.lib.format.read_magic(f)
-            header = (
-                np.lib.format.read_array_header_1_0
-                if version == (1, 0)
-                else np.lib.format.read_array_header_2_0
-            )
-            shape, fortran, dtype = header(f)
+            shape, fortran, dtype = _npy_header(f)
         except ValueError as e:
             raise ReadError(f"{path}: not a readable NumPy file ({e}); is it truncated?") from None
         offset = f.tell()
@@ -662,13 +672,7 @@ def float64_bytes(path: str | os.PathLike[str], format: str | None = None) -> in
     try:
         if fmt == "npy":
             with p.open("rb") as f:
-                version = np.lib.format.read_magic(f)
-                read = (
-                    np.lib.format.read_array_header_1_0
-                    if version == (1, 0)
-                    else np.lib.format.read_array_header_2_0
-                )
-                shape, _, _ = read(f)
+                shape, _, _ = _npy_header(f)
             return 8 * int(math.prod(shape))
         if fmt == "parquet":
             import pyarrow.parquet as pq  # noqa: PLC0415
