@@ -37,8 +37,8 @@ fn differenced(x: &[f64], m: usize, d: usize, k: usize) -> f64 {
 }
 
 /// Independent accumulators of [`partial`]'s sums: the products are added
-/// in `LANES` interleaved sums, so the loop is bound by loads and multiplies
-/// rather than by the latency of one running addition.
+/// in `LANES` interleaved sums, one vector of four, so the loop is bound by
+/// loads rather than by the latency of one running addition.
 const LANES: usize = 4;
 
 /// Mean of `u^(d)` (length `len`) without a pass of its own: the sum of a
@@ -58,66 +58,64 @@ fn mean_of(x: &[f64], m: usize, d: usize, len: usize) -> f64 {
 /// The lag-1 sums of the centred `u^(d)` over the indices `ka..kb`:
 /// `(sum u_{k-1} u_k for k in max(ka, 1)..kb, sum u_k^2 for k in ka..kb)`.
 /// Every product is counted at its later index, so sums over adjacent
-/// ranges add up to the sums over their union.
+/// ranges add up to the sums over their union. On the widest vector unit
+/// the processor has (see [`super::simd`]).
 fn partial(x: &[f64], m: usize, d: usize, mean: f64, ka: usize, kb: usize) -> (f64, f64) {
-    match d {
-        0 => partial_d::<0>(x, m, mean, ka, kb),
-        1 => partial_d::<1>(x, m, mean, ka, kb),
-        _ => partial_d::<2>(x, m, mean, ka, kb),
-    }
+    super::simd::dispatch_lag1(x, m, d, mean, (ka, kb))
 }
 
-/// [`partial`] at differencing `D`. The block boundaries `p_k = x_{km}`
-/// are read once each, in order, through a window of the last `D + 2`
-/// (each `u_k` is formed once, as in [`differenced`]); a step of the loop
-/// forms `LANES` new values and pairs the first with the previous step's
-/// last.
-fn partial_d<const D: usize>(x: &[f64], m: usize, mean: f64, ka: usize, kb: usize) -> (f64, f64) {
-    let first = ka.saturating_sub(1);
-    let mut p = x[first * m..].iter().step_by(m).copied();
-    let mut w = [0.0f64; D_MAX + 2];
-    for slot in w.iter_mut().take(D + 1) {
-        *slot = p.next().unwrap_or(0.0);
-    }
-    let mut next_u = || {
-        w[D + 1] = p.next().unwrap_or(0.0);
-        let u = match D {
-            0 => w[1] - w[0],
-            1 => w[2] - 2.0 * w[1] + w[0],
-            _ => w[3] - 3.0 * w[2] + 3.0 * w[1] - w[0],
-        };
-        w.copy_within(1..=D + 1, 0);
-        u - mean
-    };
+/// The body of [`partial`] at differencing `D`, compiled once per
+/// instruction set (`FMA`: fused multiply-adds, only where the hardware
+/// has them). A step forms `LANES` consecutive `u_k` from the block
+/// boundaries `p_k = x_{km}` (as in [`differenced`]), each lane from its
+/// own loads, so that the lanes are one vector and the sums advance
+/// `LANES` products at a time; the first lane pairs with the previous
+/// step's last.
+// Always inlined: the body must be compiled inside each #[target_feature]
+// wrapper to get that wrapper's instruction set.
+#[allow(clippy::inline_always)]
+#[inline(always)]
+pub(super) fn lag1_body<const D: usize, const FMA: bool>(
+    x: &[f64],
+    m: usize,
+    mean: f64,
+    (ka, kb): (usize, usize),
+) -> (f64, f64) {
+    let madd = |a: f64, b: f64, c: f64| if FMA { a.mul_add(b, c) } else { a * b + c };
     let (mut num, mut den) = ([0.0; LANES], [0.0; LANES]);
-    let (mut k, mut prev, mut edge) = if ka == 0 {
-        let u0 = next_u();
-        (1, u0, u0 * u0)
-    } else {
-        (ka, next_u(), 0.0)
-    };
+    let mut k = ka.max(1);
+    let mut prev = differenced(x, m, D, k - 1) - mean;
+    let (mut tail_num, mut tail_den) = (0.0, if ka == 0 { prev * prev } else { 0.0 });
     while k + LANES <= kb {
-        let cur: [f64; LANES] = std::array::from_fn(|_| next_u());
-        num[0] += prev * cur[0];
-        for l in 1..LANES {
-            num[l] += cur[l - 1] * cur[l];
+        let mut p = [0.0f64; LANES + D_MAX + 1];
+        for (l, slot) in p.iter_mut().take(LANES + D + 1).enumerate() {
+            *slot = x[(k + l) * m];
         }
+        let cur: [f64; LANES] = std::array::from_fn(|l| {
+            let u = match D {
+                0 => p[l + 1] - p[l],
+                1 => p[l + 2] - 2.0 * p[l + 1] + p[l],
+                _ => p[l + 3] - 3.0 * p[l + 2] + 3.0 * p[l + 1] - p[l],
+            };
+            u - mean
+        });
+        let before: [f64; LANES] = std::array::from_fn(|l| if l == 0 { prev } else { cur[l - 1] });
         for l in 0..LANES {
-            den[l] += cur[l] * cur[l];
+            num[l] = madd(before[l], cur[l], num[l]);
+            den[l] = madd(cur[l], cur[l], den[l]);
         }
         prev = cur[LANES - 1];
         k += LANES;
     }
-    let mut tail = 0.0;
-    for _ in k..kb {
-        let cur = next_u();
-        tail += prev * cur;
-        edge += cur * cur;
+    for k in k..kb {
+        let cur = differenced(x, m, D, k) - mean;
+        tail_num += prev * cur;
+        tail_den += cur * cur;
         prev = cur;
     }
     (
-        num.iter().sum::<f64>() + tail,
-        den.iter().sum::<f64>() + edge,
+        num.iter().sum::<f64>() + tail_num,
+        den.iter().sum::<f64>() + tail_den,
     )
 }
 
