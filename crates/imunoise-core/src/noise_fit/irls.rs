@@ -126,15 +126,21 @@ impl Design {
     #[must_use]
     pub fn model(&self, c: &[f64]) -> Vec<f64> {
         let mut m = vec![0.0; self.rows];
+        self.model_into(c, &mut m);
+        m
+    }
+
+    /// [`model`](Design::model) into `m` (length [`rows`](Design::rows)).
+    fn model_into(&self, c: &[f64], m: &mut [f64]) {
+        m.fill(0.0);
         for (j, &cj) in c.iter().enumerate() {
             for (mi, fi) in m.iter_mut().zip(self.column(j)) {
                 *mi += fi * cj;
             }
         }
-        for v in &mut m {
+        for v in m {
             *v = v.max(TINY);
         }
-        m
     }
 
     /// Checks that `v` (named `what`) has one finite value `>= 0` a point.
@@ -177,8 +183,14 @@ impl Design {
         let mut a = vec![0.0; rows * cols];
         let mut b = vec![0.0; rows];
         let mut scale = vec![1.0; cols];
+        let mut w = vec![0.0; rows];
+        let mut new = vec![0.0; rows];
+        // The free set of the last step's NNLS starts the next one's.
+        let mut free: Vec<usize> = Vec::new();
         for _ in 0..iterations {
-            let w: Vec<f64> = self.root.iter().zip(&model).map(|(r, m)| r / m).collect();
+            for ((wi, r), m) in w.iter_mut().zip(&self.root).zip(&model) {
+                *wi = r / m;
+            }
             for ((bi, yi), wi) in b.iter_mut().zip(avar).zip(&w) {
                 *bi = yi * wi;
             }
@@ -193,17 +205,18 @@ impl Design {
                     *v /= scale[j];
                 }
             }
-            let x = nnls::solve(&a, rows, &b, 50 * cols);
+            let (x, set) = nnls::solve_from(&a, rows, &b, 50 * cols, &free);
+            free = set;
             for ((cj, xj), sj) in c.iter_mut().zip(&x).zip(&scale) {
                 *cj = xj / sj;
             }
-            let new = self.model(&c);
+            self.model_into(&c, &mut new);
             let change = new
                 .iter()
                 .zip(&model)
                 .map(|(n, m)| (n - m).abs() / m)
                 .fold(0.0, f64::max);
-            model = new;
+            std::mem::swap(&mut model, &mut new);
             if change < TOLERANCE {
                 break;
             }

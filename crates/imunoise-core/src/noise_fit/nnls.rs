@@ -46,6 +46,34 @@ const DEPENDENT: f64 = 1e-12;
 /// When `a.len()` is not a multiple of `rows` or `b.len() != rows`.
 #[must_use]
 pub fn solve(a: &[f64], rows: usize, b: &[f64], max_iter: usize) -> Vec<f64> {
+    solve_from(a, rows, b, max_iter, &[]).0
+}
+
+/// [`solve`] started from a guess of the free set, `guess` (column
+/// indices, each once): the solution and its free set, in the order the
+/// columns entered.
+///
+/// A sequence of close problems (the steps of a reweighted fit) usually
+/// ends each with the same free set; started from it, the method makes one
+/// least-squares solve and checks the duals instead of building the set
+/// column by column. The guess is taken only when the unconstrained
+/// solution on it is positive (a feasible start with zero gradient on the
+/// free set, where the method's invariant holds); otherwise the solve
+/// starts from `x = 0` as [`solve`] does. The solution is the same either
+/// way, up to rounding: the free set's columns are factored in another
+/// order.
+///
+/// # Panics
+///
+/// As [`solve`].
+#[must_use]
+pub fn solve_from(
+    a: &[f64],
+    rows: usize,
+    b: &[f64],
+    max_iter: usize,
+    guess: &[usize],
+) -> (Vec<f64>, Vec<usize>) {
     assert!(rows > 0 && a.len().is_multiple_of(rows) && b.len() == rows);
     let n = a.len() / rows;
     let col = |j: usize| &a[j * rows..(j + 1) * rows];
@@ -57,7 +85,20 @@ pub fn solve(a: &[f64], rows: usize, b: &[f64], max_iter: usize) -> Vec<f64> {
     let mut x = vec![0.0; n];
     let mut free: Vec<usize> = Vec::with_capacity(n);
     let mut residual = b.to_vec();
+    let mut work = Work::new(rows, n);
     let mut steps = 0;
+    if !guess.is_empty() && guess.len() <= n && guess.iter().all(|&j| j < n) {
+        steps += 1;
+        if let Some(s) =
+            least_squares(&mut work, a, rows, guess, b).filter(|s| s.iter().all(|&v| v > 0.0))
+        {
+            free.extend_from_slice(guess);
+            for (&j, &sj) in free.iter().zip(&s) {
+                x[j] = sj;
+                axpy(-sj, col(j), &mut residual);
+            }
+        }
+    }
     while free.len() < n && steps < max_iter {
         // Duals of the active set, best first.
         let mut cand: Vec<(usize, f64)> = (0..n)
@@ -72,7 +113,7 @@ pub fn solve(a: &[f64], rows: usize, b: &[f64], max_iter: usize) -> Vec<f64> {
         for &(j, _) in &cand {
             free.push(j);
             steps += 1;
-            match least_squares(a, rows, &free, b) {
+            match least_squares(&mut work, a, rows, &free, b) {
                 Some(s) if *s.last().expect("free is not empty") > 0.0 => {
                     entered = Some(s);
                     break;
@@ -106,7 +147,8 @@ pub fn solve(a: &[f64], rows: usize, b: &[f64], max_iter: usize) -> Vec<f64> {
                 keep
             });
             steps += 1;
-            s = least_squares(a, rows, &free, b).expect("a subset of independent columns");
+            s = least_squares(&mut work, a, rows, &free, b)
+                .expect("a subset of independent columns");
         }
         for (&j, &sk) in free.iter().zip(&s) {
             x[j] = sk;
@@ -116,24 +158,52 @@ pub fn solve(a: &[f64], rows: usize, b: &[f64], max_iter: usize) -> Vec<f64> {
             axpy(-x[j], col(j), &mut residual);
         }
     }
-    x
+    (x, free)
+}
+
+/// Buffers of [`least_squares`], kept across the solves of one NNLS: the
+/// columns being factored, the transformed right-hand side, the
+/// reflector and the diagonal of `R`.
+struct Work {
+    q: Vec<f64>,
+    y: Vec<f64>,
+    v: Vec<f64>,
+    diag: Vec<f64>,
+}
+
+impl Work {
+    fn new(rows: usize, n: usize) -> Work {
+        Work {
+            q: Vec::with_capacity(rows * n),
+            y: Vec::with_capacity(rows),
+            v: vec![0.0; rows],
+            diag: Vec::with_capacity(n),
+        }
+    }
 }
 
 /// Unconstrained least squares on the columns `cols` of `a` (in that
 /// order), by Householder QR; `None` when a column is dependent on the
 /// ones before it.
-fn least_squares(a: &[f64], rows: usize, cols: &[usize], b: &[f64]) -> Option<Vec<f64>> {
+fn least_squares(
+    work: &mut Work,
+    a: &[f64],
+    rows: usize,
+    cols: &[usize],
+    b: &[f64],
+) -> Option<Vec<f64>> {
     let k = cols.len();
     if k > rows {
         return None;
     }
-    let mut q: Vec<f64> = Vec::with_capacity(rows * k);
+    let Work { q, y, v, diag } = work;
+    q.clear();
     for &j in cols {
         q.extend_from_slice(&a[j * rows..(j + 1) * rows]);
     }
-    let mut y = b.to_vec();
-    let mut diag = vec![0.0; k];
-    let mut v = vec![0.0; rows];
+    y.clear();
+    y.extend_from_slice(b);
+    diag.clear();
     for j in 0..k {
         let c = &q[j * rows..(j + 1) * rows];
         let full = norm(c);
@@ -148,7 +218,7 @@ fn least_squares(a: &[f64], rows: usize, cols: &[usize], b: &[f64]) -> Option<Ve
         v.copy_from_slice(&c[j..]);
         v[0] -= alpha;
         let vv = dot(v, v);
-        diag[j] = alpha;
+        diag.push(alpha);
         let reflect = |z: &mut [f64]| {
             let t = 2.0 * dot(v, z) / vv;
             axpy(-t, v, z);
@@ -174,8 +244,15 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The 2-norm: the plain sum of squares where it is safely inside the
+/// range of normal numbers (every square that matters is then exact to
+/// rounding), else scaled by the largest entry, so that squares of 1e-200
+/// or 1e200 do not under/overflow.
 fn norm(a: &[f64]) -> f64 {
-    // Scaled, so that squares of 1e-200 or 1e200 do not under/overflow.
+    let plain: f64 = a.iter().map(|v| v * v).sum();
+    if plain.is_finite() && plain > 1e-290 {
+        return plain.sqrt();
+    }
     let big = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if big == 0.0 || !big.is_finite() {
         return big;
@@ -277,6 +354,41 @@ mod tests {
     }
 
     #[test]
+    fn a_warm_start_gives_the_cold_solution() {
+        // From the solution's own free set, from a wrong set, from a set
+        // whose least squares has a negative entry (refused: cold start),
+        // and from an out-of-range guess: the same solution to rounding,
+        // and the right free set.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let (rows, n) = (30, 5);
+        let mut warm_taken = 0;
+        for trial in 0..200 {
+            let a = random(&mut rng, rows * n);
+            let b = random(&mut rng, rows);
+            let (cold, set) = solve_from(&a, rows, &b, 200, &[]);
+            let on: Vec<usize> = (0..n).filter(|&j| cold[j] > 0.0).collect();
+            let mut sorted = set.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, on, "trial {trial}");
+            let off: Vec<usize> = (0..n).filter(|&j| cold[j] == 0.0).collect();
+            for guess in [set.clone(), off, vec![0, 1, 2, 3, 4], vec![7]] {
+                let (warm, _) = solve_from(&a, rows, &b, 200, &guess);
+                for (w, c) in warm.iter().zip(&cold) {
+                    assert!(
+                        (w - c).abs() <= 1e-12 * (1.0 + c.abs()),
+                        "trial {trial} {guess:?}"
+                    );
+                }
+            }
+            let mut probe = Work::new(rows, n);
+            if !set.is_empty() && least_squares(&mut probe, &a, rows, &set, &b).is_some() {
+                warm_taken += 1;
+            }
+        }
+        assert!(warm_taken > 100, "{warm_taken}");
+    }
+
+    #[test]
     fn nnls_is_the_best_over_every_support() {
         // The solution beats (or ties) the clipped least squares of every
         // subset of columns: exhaustive check on 4 columns.
@@ -294,7 +406,7 @@ mod tests {
             let best = obj(&x);
             for bits in 1u32..16 {
                 let cols: Vec<usize> = (0..n).filter(|j| bits >> j & 1 == 1).collect();
-                let s = least_squares(&a, rows, &cols, &b).unwrap();
+                let s = least_squares(&mut Work::new(rows, n), &a, rows, &cols, &b).unwrap();
                 if s.iter().all(|&v| v >= 0.0) {
                     let mut full = vec![0.0; n];
                     for (&j, &v) in cols.iter().zip(&s) {
