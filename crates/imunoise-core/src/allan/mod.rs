@@ -203,6 +203,17 @@ pub fn analyze(
     ms: &[usize],
     opts: &Options,
 ) -> Result<Vec<Point>, Error> {
+    analyze_in(data, ms, opts, &mut Vec::new())
+}
+
+/// [`analyze`] with `buf` for the phase of rate input (reused from channel
+/// to channel, see [`phase::integrate_rate_into`]).
+fn analyze_in(
+    data: ArrayView1<'_, f64>,
+    ms: &[usize],
+    opts: &Options,
+    buf: &mut Vec<f64>,
+) -> Result<Vec<Point>, Error> {
     check_rate(opts.rate)?;
     if ms.contains(&0) {
         return Err(Error::InvalidParameter(
@@ -211,8 +222,8 @@ pub fn analyze(
     }
     match opts.input {
         Input::Rate => {
-            let x = phase::integrate_rate(data)?;
-            on_phase(&x, 1.0, ms, opts)
+            phase::integrate_rate_into(data, buf)?;
+            on_phase(buf, 1.0, ms, opts)
         }
         Input::Angle => {
             let x = phase::angle_series(data)?;
@@ -232,8 +243,8 @@ pub fn analyze_columns(
     let cols: Vec<ArrayView1<'_, f64>> = data.axis_iter(Axis(1)).collect();
     cols.into_par_iter()
         .enumerate()
-        .map(|(c, col)| {
-            analyze(col, ms, opts).map_err(|e| Error::InChannel {
+        .map_init(Vec::new, |buf, (c, col)| {
+            analyze_in(col, ms, opts, buf).map_err(|e| Error::InChannel {
                 channel: c,
                 source: Box::new(e),
             })

@@ -21,13 +21,20 @@ fn check_finite(data: ArrayView1<'_, f64>) -> Result<(), Error> {
 
 /// Samples per block of the blocked, parallel integration.
 pub(super) const BLOCK: usize = 1 << 14;
+/// Running sums advanced together within a block: the block is cut into
+/// this many parts, each summed from its own start, so the additions of a
+/// step are independent rather than one chain of latencies.
+const CHAINS: usize = 4;
+/// Samples of one part: the unit of the compensated starting phases (and
+/// of the streamed integration, which must form the same numbers).
+pub(super) const PART: usize = BLOCK / CHAINS;
 
 /// Integrates a rate series into phase in samples: `x_0 = 0`,
 /// `x_{k+1} = x_k + (y_k - mean(y))`, length `len(y) + 1`.
 ///
-/// The mean is removed first and the integration is blocked: each block's
-/// sum of `y - mean` is formed on its own, the block sums are added up with
-/// compensation into each block's starting phase, and within a block the
+/// The mean is removed first and the integration is blocked: each part's
+/// sum of `y - mean` is formed on its own, the part sums are added up with
+/// compensation into each part's starting phase, and within a part the
 /// running sum starts from zero, so every partial sum is small and the
 /// phase is accurate to about one rounding of its own value. A 1000 deg/s
 /// offset integrated over 1e8 samples keeps its digits. Removing the mean
@@ -43,17 +50,26 @@ pub(super) const BLOCK: usize = 1 << 14;
 /// assert_eq!(x, vec![0.0, -1.0, 0.0, 0.0]);
 /// ```
 pub fn integrate_rate(y: ArrayView1<'_, f64>) -> Result<Vec<f64>, Error> {
+    let mut x = Vec::new();
+    integrate_rate_into(y, &mut x)?;
+    Ok(x)
+}
+
+/// [`integrate_rate`] into `x`, whose memory is reused: a buffer that has
+/// the length already is overwritten, not cleared, so a series of
+/// channels of one length costs one allocation.
+pub fn integrate_rate_into(y: ArrayView1<'_, f64>, x: &mut Vec<f64>) -> Result<(), Error> {
     let contiguous: Cow<'_, [f64]> = match y.to_slice() {
         Some(s) => Cow::Borrowed(s),
         None => Cow::Owned(y.iter().copied().collect()),
     };
     let y = &*contiguous;
-    // Pass 1: block sums of y - y[0] (the first sample stands in for the
+    // Pass 1: part sums of y - y[0] (the first sample stands in for the
     // mean, so a large offset is gone before anything is added up), with a
     // finiteness check folded in (v * 0 is 0 for finite v, NaN otherwise).
     let shift = y.first().copied().unwrap_or(0.0);
     let parts: Vec<(f64, f64)> = y
-        .par_chunks(BLOCK)
+        .par_chunks(PART)
         .map(|b| (lane_sum(b, |v| v - shift), lane_sum(b, |v| v * 0.0)))
         .collect();
     if parts.iter().any(|p| !p.1.is_finite() || !p.0.is_finite()) {
@@ -73,28 +89,44 @@ pub fn integrate_rate(y: ArrayView1<'_, f64>) -> Result<Vec<f64>, Error> {
         crate::sum::sum(parts.iter().map(|p| p.0)) / y.len() as f64
     };
     let mean = shift + excess;
-    // Each block's starting phase: compensated prefix of its sum of y - mean.
+    // Each part's starting phase: compensated prefix of its sum of y - mean.
     let mut start = Vec::with_capacity(parts.len());
     let mut acc = Neumaier::default();
     for (k, p) in parts.iter().enumerate() {
         start.push(acc.value());
-        let len = BLOCK.min(y.len() - k * BLOCK) as f64;
+        let len = PART.min(y.len() - k * PART) as f64;
         acc.add(p.0 - len * excess);
     }
-    // Pass 2: the phase, block by block from each block's start.
-    let mut x = vec![0.0; y.len() + 1];
+    // Pass 2: the phase, block by block, the parts of a block side by side.
+    if x.len() != y.len() + 1 {
+        x.clear();
+        x.resize(y.len() + 1, 0.0);
+    }
+    x[0] = 0.0;
     x[1..]
         .par_chunks_mut(BLOCK)
         .zip(y.par_chunks(BLOCK))
-        .zip(start.par_iter())
-        .for_each(|((out, inp), &base)| {
-            let mut local = 0.0;
-            for (o, v) in out.iter_mut().zip(inp) {
-                local += v - mean;
-                *o = base + local;
+        .zip(start.par_chunks(CHAINS))
+        .for_each(|((out, inp), base)| {
+            if inp.len() == BLOCK {
+                let mut local = [0.0; CHAINS];
+                for i in 0..PART {
+                    for c in 0..CHAINS {
+                        local[c] += inp[c * PART + i] - mean;
+                        out[c * PART + i] = base[c] + local[c];
+                    }
+                }
+            } else {
+                for ((o, v), &b) in out.chunks_mut(PART).zip(inp.chunks(PART)).zip(base) {
+                    let mut local = 0.0;
+                    for (oi, vi) in o.iter_mut().zip(v) {
+                        local += vi - mean;
+                        *oi = b + local;
+                    }
+                }
             }
         });
-    Ok(x)
+    Ok(())
 }
 
 /// Sum of `f(v)` over a slice, in independent lanes (vectorisable).

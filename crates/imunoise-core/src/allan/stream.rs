@@ -1,10 +1,10 @@
 //! The Allan variance of a log too long to hold in memory, in two passes.
 //!
 //! Pass 1 ([`Scan`]) reads the rate samples once, chunk by chunk, and keeps
-//! one number per block of [`phase::BLOCK`] samples: the block's sum. That
-//! fixes the mean and every block's starting phase exactly as
+//! one number per part of [`phase::PART`] samples: the part's sum. That
+//! fixes the mean and every part's starting phase exactly as
 //! [`phase::integrate_rate`] does in memory. Pass 2 ([`Sweep`]) reads the
-//! samples again, rebuilds the phase block by block (the same operations
+//! samples again, rebuilds the phase part by part (the same operations
 //! in the same order, so the same numbers), and feeds it through a window
 //! that keeps only the last `d * m_max + 1` phase values, running the
 //! kernels on each new stretch. Memory is that window plus one block per
@@ -25,7 +25,7 @@
 //! multiples of `m`, with shifted running sums.
 
 use super::kernels::{normaliser, total_edges, BLOCK as TERMS_BLOCK};
-use super::phase::{lane_sum, BLOCK};
+use super::phase::{lane_sum, PART};
 use super::{edf_for, noise_id, Kind, Point};
 use crate::sum::Neumaier;
 use crate::Error;
@@ -38,7 +38,7 @@ const TASK: usize = 1 << 16;
 /// `x[g - m']`).
 const TILE: usize = 1 << 10;
 
-/// Pass 1: block sums of the rate, its mean and the first non-finite sample.
+/// Pass 1: part sums of the rate, its mean and the first non-finite sample.
 #[derive(Debug, Clone, Default)]
 pub struct Scan {
     shift: Option<f64>,
@@ -61,7 +61,7 @@ impl Scan {
             .get_or_insert(chunk.first().copied().unwrap_or(0.0));
         for &v in chunk {
             self.pending.push(v);
-            if self.pending.len() == BLOCK {
+            if self.pending.len() == PART {
                 self.parts.push(lane_sum(&self.pending, |v| v - shift));
                 self.pending.clear();
             }
@@ -82,7 +82,7 @@ impl Scan {
         self.n == 0
     }
 
-    /// The mean and each block's starting phase, for [`Sweep`].
+    /// The mean and each part's starting phase, for [`Sweep`].
     #[must_use]
     pub fn finish(mut self) -> Phase {
         let shift = self.shift.unwrap_or(0.0);
@@ -98,7 +98,7 @@ impl Scan {
         let mut acc = Neumaier::default();
         for (k, p) in self.parts.iter().enumerate() {
             start.push(acc.value());
-            let len = BLOCK.min(self.n - k * BLOCK) as f64;
+            let len = PART.min(self.n - k * PART) as f64;
             acc.add(p - len * excess);
         }
         Phase {
@@ -109,7 +109,7 @@ impl Scan {
     }
 }
 
-/// What pass 1 learnt: enough to rebuild the phase block by block.
+/// What pass 1 learnt: enough to rebuild the phase part by part.
 #[derive(Debug, Clone)]
 pub struct Phase {
     mean: f64,
@@ -321,7 +321,7 @@ impl Sweep {
             capacity: (keep + RUN).min(n_phase),
             end: 1, // x_0 = 0 is already in place
             ran: 0,
-            pending: Vec::with_capacity(BLOCK),
+            pending: Vec::with_capacity(PART),
             seen: 0,
         })
     }
@@ -331,16 +331,16 @@ impl Sweep {
     pub fn push(&mut self, chunk: &[f64]) -> Result<(), Error> {
         for &v in chunk {
             self.pending.push(v);
-            if self.pending.len() == BLOCK {
+            if self.pending.len() == PART {
                 self.block()?;
             }
         }
         Ok(())
     }
 
-    /// Integrates the pending block into the window and runs the kernels.
+    /// Integrates the pending part into the window and runs the kernels.
     fn block(&mut self) -> Result<(), Error> {
-        let b = self.seen / BLOCK;
+        let b = self.seen / PART;
         let base = *self.phase.start.get(b).ok_or_else(|| {
             Error::InvalidParameter(
                 "pass 2 was given more samples than pass 1; feed both the same log".into(),
@@ -644,6 +644,7 @@ impl Sweep {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::allan::phase::BLOCK;
     use crate::allan::{analyze, Input, NoiseChoice, Options};
     use ndarray::Array1;
 
