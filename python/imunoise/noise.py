@@ -368,6 +368,8 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
         cov[np.ix_(used, used)] = np.linalg.pinv(info)
     z = statistics.NormalDist().inv_cdf(0.5 + ci / 2.0)
     lo_q, hi_q = (1.0 - ci) / 2.0, 1.0 - (1.0 - ci) / 2.0
+    # Percentiles of every term's refits at once: (2, 5).
+    spread = None if boot is None else np.quantile(boot, [lo_q, hi_q], axis=0)
     terms = {}
     for j, sym in enumerate(_SYMBOLS):
         best = int(np.argmax(share[:, j]))
@@ -393,11 +395,11 @@ def _fit(  # noqa: PLR0917 (private; identify's options passed through)
             )
             continue
         est = math.sqrt(c[j])
-        if boot is not None:
+        if spread is not None:
             # Percentile interval of the refits on the squared term (the
             # scale on which the fit is linear), widened to hold the
             # estimate, mapped through sqrt.
-            q_lo, q_hi = float(np.quantile(boot[:, j], lo_q)), float(np.quantile(boot[:, j], hi_q))
+            q_lo, q_hi = float(spread[0, j]), float(spread[1, j])
             interval = (math.sqrt(min(q_lo, c[j])), math.sqrt(max(q_hi, c[j])))
         else:
             # Normal interval on the squared term, mapped through sqrt.
