@@ -179,3 +179,16 @@ def test_analyze_does_not_load_the_plotting_stack() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_reading_a_plain_csv_does_not_load_pyarrow(tmp_path: Path) -> None:
+    # pyarrow's CSV reader is the fallback for quoted fields only; the core
+    # parser reads the rest, so `imunoise analyze log.csv` skips its import.
+    log = tmp_path / "log.csv"
+    log.write_text("t,gx\n" + "".join(f"{i / 100},{(i % 7) * 1e-3}\n" for i in range(500)))
+    code = (
+        f"import sys, imunoise; r = imunoise.read({str(log)!r}); "
+        "print(r.values.shape, 'pyarrow' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "(500, 1) False"

@@ -36,8 +36,6 @@ import re
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.csv as pacsv
 
 from imunoise import _core
 from imunoise.errors import ReadError, TextParseError
@@ -47,6 +45,8 @@ from imunoise.units import parse_unit
 if TYPE_CHECKING:
     from collections.abc import Iterator
     from pathlib import Path
+
+    import pyarrow as pa
 
 __all__ = ["iter_columns", "kept", "read_table", "sniff", "table_of"]
 
@@ -394,6 +394,9 @@ def _native_blocks(
 def _arrow_blocks(
     path: Path, layout: dict[str, Any], col_names: list[str], keep: list[int], block: int
 ) -> Iterator[np.ndarray[Any, Any]]:
+    import pyarrow as pa  # noqa: PLC0415 (quoted logs only: 40 ms of import)
+    import pyarrow.csv as pacsv  # noqa: PLC0415
+
     source: Any = io.BufferedReader(_Squeezed(path)) if layout["squeeze"] else path
     try:
         for batch in pacsv.open_csv(source, **_arrow_options(layout, col_names, block)):
@@ -406,6 +409,9 @@ def _arrow_blocks(
 
 
 def _arrow_options(layout: dict[str, Any], col_names: list[str], block: int) -> dict[str, Any]:
+    import pyarrow as pa  # noqa: PLC0415
+    import pyarrow.csv as pacsv  # noqa: PLC0415
+
     return {
         "read_options": pacsv.ReadOptions(
             skip_rows=layout["skip"], column_names=col_names, block_size=block
@@ -421,6 +427,9 @@ def _arrow_options(layout: dict[str, Any], col_names: list[str], block: int) -> 
 
 def _arrow(path: Path, layout: dict[str, Any], col_names: list[str]) -> list[Chunked]:
     """Every column as pyarrow's blocks: the general reader, for quoted fields."""
+    import pyarrow as pa  # noqa: PLC0415
+    import pyarrow.csv as pacsv  # noqa: PLC0415
+
     source: Any = _Squeezed(path) if layout["squeeze"] else path
     try:
         table = pacsv.read_csv(
