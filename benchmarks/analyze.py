@@ -9,8 +9,9 @@ oadev per channel at log-spaced taus, then the IEEE 952 slope reading (N at
 the static check). Both are timed in this process, best of several runs,
 and the figures and the ratio printed, with each side's split (reading,
 analysis). ``--cli`` also times both as a fresh process each, start-up and
-imports included: ``imunoise analyze FILE --json OUT`` against this script
-running the peer pipeline. Not a test.
+imports included: ``imunoise analyze FILE --json OUT`` (byte-compiled
+first, as pip compiles a wheel) against this script running the peer
+pipeline. Not a test.
 
     python benchmarks/analyze.py [--runs 3] [--cli]
 """
@@ -147,6 +148,14 @@ def main() -> None:
         to_read, rec = best(ours_read, path, args.runs)
         to_an, _ = best(ours_analyze, rec, args.runs)
         if args.cli:
+            # Byte-compiled, as a wheel is by pip and as the peer's libraries
+            # are: an editable install under PYTHONDONTWRITEBYTECODE would
+            # compile every imunoise module from source at each start.
+            import compileall
+
+            import imunoise
+
+            compileall.compile_dir(Path(imunoise.__file__).parent, quiet=1)
             out = Path(d) / "a.json"
             c_ours = process(
                 [sys.executable, "-m", "imunoise", "analyze", str(path), "--json", str(out)],
