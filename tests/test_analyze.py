@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import re
@@ -16,6 +17,7 @@ from conftest import SHARED, need
 from imunoise.analysis import MotionError, analyze
 from imunoise.cli import main
 from imunoise.errors import InputError
+from imunoise.report.analysis_report import print_tables
 from imunoise.report.kalibr import kalibr_yaml
 
 DEG = math.pi / 180.0
@@ -229,3 +231,30 @@ def test_adis16405_against_its_datasheet_and_the_smac_curve() -> None:
     mine = np.exp(np.interp(np.log(tau[keep]), np.log(ours.tau), np.log(ours.adev))) / DEG
     ratio = mine / adev[keep]
     assert np.all((ratio > 1 / 1.5) & (ratio < 1.5)), ratio
+
+
+def test_tables_plain_when_piped_and_rich_on_a_terminal() -> None:
+    y = imunoise.simulate(2000.0, 100.0, arw=1e-3, channels=2, seed=4)
+    a = analyze(y, 100.0, names=["gx", "gy"], sensors=["gyro", "gyro"])
+    piped = io.StringIO()
+    print_tables(a, file=piped)
+    lines = piped.getvalue().splitlines()
+    # A title and a header line per channel, one line a row, each value in
+    # the header's column; N (deg/sqrt(h)) is the simulated 1e-3 rad/s/sqrt(Hz).
+    assert lines[0].startswith("gx: gyro, mean ")
+    assert lines[1].split()[:2] == ["term", "value"]
+    row = next(r for r in lines if r.startswith("N angle random walk"))
+    col = lines[1].index("value")
+    assert float(row[col:].split()[0]) == pytest.approx(1e-3 * 60 / DEG, rel=0.03)
+    assert row.rstrip().endswith("0.01 s")
+    assert "┃" not in piped.getvalue()
+    assert sum(r.startswith("gy: gyro") for r in lines) == 1
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    tty = Terminal()
+    print_tables(a, file=tty)
+    assert "┃" in tty.getvalue()
+    assert "N angle random walk" in tty.getvalue()

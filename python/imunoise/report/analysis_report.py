@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import html
+import sys
 from pathlib import Path
 from typing import Any
 
 from imunoise.analysis import Analysis, ChannelAnalysis
 from imunoise.report.files import write_text
 
-__all__ = ["markdown", "print_tables", "write_report"]
+__all__ = ["markdown", "plain_tables", "print_tables", "write_report"]
 
 
 def _rows(c: ChannelAnalysis) -> list[tuple[str, str, str, str, str]]:
@@ -33,20 +34,49 @@ def _rows(c: ChannelAnalysis) -> list[tuple[str, str, str, str, str]]:
     return rows
 
 
+_HEAD = ("term", "value", "interval", "unit", "read at / why not")
+
+
+def _title(c: ChannelAnalysis) -> str:
+    m = c.model
+    return (
+        f"{c.name}: {c.sensor}, mean {c.mean:.6g} {c.unit}, method {m.method}, {m.ci:g} intervals"
+    )
+
+
+def plain_tables(analysis: Analysis) -> str:
+    """The tables of :func:`print_tables` as aligned plain text, a line a row."""
+    blocks = []
+    for c in analysis.channels.values():
+        rows = [_HEAD, *_rows(c)]
+        widths = [max(len(r[i]) for r in rows) for i in range(len(_HEAD) - 1)]
+        lines = [_title(c)]
+        lines += [
+            "  ".join(v.ljust(w) for v, w in zip(r, widths, strict=False)) + "  " + r[-1]
+            for r in rows
+        ]
+        blocks.append("\n".join(lines))
+    blocks += [f"note: {n}" for n in analysis.notes]
+    return "\n\n".join(blocks) + "\n"
+
+
 def print_tables(analysis: Analysis, file: Any = None) -> None:
-    """One rich table per channel on the terminal (plain text when piped)."""
+    """One table per channel: rich's on a terminal, aligned plain text when piped.
+
+    Piped output (a log, ``grep``, a script) gets :func:`plain_tables`: one
+    line a row, and no start-up of rich (about 80 ms on six channels).
+    """
+    out = sys.stdout if file is None else file
+    if not (hasattr(out, "isatty") and out.isatty()):
+        out.write(plain_tables(analysis))
+        return
     from rich.console import Console  # noqa: PLC0415 (the CLI's dependency only)
     from rich.table import Table  # noqa: PLC0415
 
-    console = Console(file=file, width=140, highlight=False)
+    console = Console(file=out, width=140, highlight=False)
     for c in analysis.channels.values():
-        m = c.model
-        t = Table(
-            title=f"{c.name}: {c.sensor}, mean {c.mean:.6g} {c.unit}, method {m.method}, "
-            f"{m.ci:g} intervals",
-            title_justify="left",
-        )
-        for col in ("term", "value", "interval", "unit", "read at / why not"):
+        t = Table(title=_title(c), title_justify="left")
+        for col in _HEAD:
             t.add_column(col)
         for row in _rows(c):
             t.add_row(*row)
