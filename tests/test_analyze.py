@@ -258,3 +258,18 @@ def test_tables_plain_when_piped_and_rich_on_a_terminal() -> None:
     print_tables(a, file=tty)
     assert "┃" in tty.getvalue()
     assert "N angle random walk" in tty.getvalue()
+
+
+def test_log_data_keeps_the_channels_uncopied_and_contiguous(imu_csv: Path) -> None:
+    # The six sensor columns are adjacent in the parsed block: a view, each
+    # channel contiguous, so neither the selection nor the core copies 48 MB.
+    from imunoise.file_analysis import _columns, log_data
+
+    rec = imunoise.read(imu_csv)
+    data = log_data(rec, imu_csv)
+    assert np.shares_memory(data.values, rec.values)
+    assert data.values.flags.f_contiguous
+    v = np.asarray(rec.values)
+    picked = _columns(v, [0, 2])
+    assert picked.flags.f_contiguous
+    np.testing.assert_array_equal(picked, v[:, [0, 2]])

@@ -118,6 +118,18 @@ class LogData:
     topic: str | None = None
 
 
+def _columns(values: npt.NDArray[np.float64], keep: list[int]) -> npt.NDArray[np.float64]:
+    """Columns ``keep`` of ``(n_samples, n_channels)`` values, each channel contiguous.
+
+    A run of adjacent columns is a view (a reader's ``(columns, rows)``
+    block stays uncopied); any other choice is one copy, laid out channel
+    by channel, the layout the core reads without a copy of its own.
+    """
+    if keep == list(range(keep[0], keep[-1] + 1)):
+        return values[:, keep[0] : keep[-1] + 1]
+    return values.T[keep].T
+
+
 def log_data(rec: Recording, path: str | os.PathLike[str]) -> LogData:
     """The gyro and accelerometer channels of ``rec`` (read from ``path``), uniform in time.
 
@@ -137,7 +149,7 @@ def log_data(rec: Recording, path: str | os.PathLike[str]) -> LogData:
             f"{', '.join(rec.names)}; name them (gx, ax, ...) or choose with --columns"
         )
     return LogData(
-        values=np.asarray(rec.values)[:, keep],
+        values=_columns(np.asarray(rec.values), keep),
         names=[rec.channels[i].name for i in keep],
         sensors=[rec.channels[i].kind for i in keep],
         rate=rec.rate,
