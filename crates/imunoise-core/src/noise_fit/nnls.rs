@@ -355,10 +355,11 @@ mod tests {
 
     #[test]
     fn a_warm_start_gives_the_cold_solution() {
-        // From the solution's own free set, from a wrong set, from a set
-        // whose least squares has a negative entry (refused: cold start),
-        // and from an out-of-range guess: the same solution to rounding,
-        // and the right free set.
+        // From the solution's own free set (in reverse order: it is taken
+        // as it is, and kept, when the warm start is used), from a wrong
+        // set, from all columns (refused where their least squares has a
+        // negative entry: cold start) and from an out-of-range guess: the
+        // same solution to rounding.
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
         let (rows, n) = (30, 5);
         let mut warm_taken = 0;
@@ -370,19 +371,20 @@ mod tests {
             let mut sorted = set.clone();
             sorted.sort_unstable();
             assert_eq!(sorted, on, "trial {trial}");
+            let reversed: Vec<usize> = set.iter().rev().copied().collect();
             let off: Vec<usize> = (0..n).filter(|&j| cold[j] == 0.0).collect();
-            for guess in [set.clone(), off, vec![0, 1, 2, 3, 4], vec![7]] {
-                let (warm, _) = solve_from(&a, rows, &b, 200, &guess);
+            for guess in [reversed.clone(), off, vec![0, 1, 2, 3, 4], vec![7]] {
+                let (warm, free) = solve_from(&a, rows, &b, 200, &guess);
                 for (w, c) in warm.iter().zip(&cold) {
                     assert!(
                         (w - c).abs() <= 1e-12 * (1.0 + c.abs()),
                         "trial {trial} {guess:?}"
                     );
                 }
-            }
-            let mut probe = Work::new(rows, n);
-            if !set.is_empty() && least_squares(&mut probe, &a, rows, &set, &b).is_some() {
-                warm_taken += 1;
+                if guess == reversed && set.len() > 1 {
+                    assert_eq!(free, reversed, "trial {trial}: the warm start was not used");
+                    warm_taken += 1;
+                }
             }
         }
         assert!(warm_taken > 100, "{warm_taken}");
