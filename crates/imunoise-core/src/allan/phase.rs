@@ -172,6 +172,36 @@ mod tests {
     }
 
     #[test]
+    fn a_reused_buffer_gives_the_fresh_phase() {
+        // Parts side by side within full blocks, one by one in the last:
+        // the phase is the running sum of y - mean to 1e-12, and a buffer
+        // reused across lengths (longer, then shorter, then equal) holds
+        // exactly what a fresh one does.
+        let series = |n: usize, seed: f64| -> Array1<f64> {
+            Array1::from_iter((0..n).map(|k| (k as f64 * seed).sin() + 0.25))
+        };
+        let mut buf = Vec::new();
+        for (n, seed) in [
+            (3 * BLOCK + 5000, 0.37),
+            (BLOCK + 17, 0.11),
+            (BLOCK + 17, 0.73),
+        ] {
+            let y = series(n, seed);
+            integrate_rate_into(y.view(), &mut buf).unwrap();
+            assert_eq!(buf, integrate_rate(y.view()).unwrap());
+            let mean = y.sum() / n as f64;
+            let mut direct = 0.0;
+            for (k, v) in y.iter().enumerate() {
+                direct += v - mean;
+                assert!(
+                    (buf[k + 1] - direct).abs() < 1e-12 * (k as f64 + 1.0),
+                    "{n} {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn large_offset_keeps_its_digits() {
         // 1000 + a zero-mean alternating 1e-3 over 2e6 samples: the phase
         // must alternate 1e-3, 0, 1e-3, ... to 1e-12.
