@@ -103,6 +103,23 @@ def ours_analyze(rec: object) -> dict[str, tuple[float, float]]:
     }
 
 
+def ours_allan(rec: object) -> object:
+    """The six Allan deviations with intervals alone (part of ``analyze``)."""
+    from imunoise.allan import allan
+
+    return allan(rec.values, rec.rate)  # type: ignore[attr-defined]
+
+
+def ours_terms(per: object, rec: object) -> object:
+    """The six identifications alone (part of ``analyze``), from ``ours_allan``'s results."""
+    from imunoise.analysis import identified
+
+    chans = rec.channels  # type: ignore[attr-defined]
+    means = np.zeros(len(chans))
+    kinds = [c.kind for c in chans]
+    return identified(per, means, list(rec.names), kinds, kinds, method="fit", ci=0.683, seed=0)  # type: ignore[arg-type, attr-defined]
+
+
 def ours(path: Path) -> dict[str, tuple[float, float]]:
     return ours_analyze(ours_read(path))
 
@@ -147,6 +164,8 @@ def main() -> None:
         tp_an, _ = best(peer_analyze, df, args.runs)
         to_read, rec = best(ours_read, path, args.runs)
         to_an, _ = best(ours_analyze, rec, args.runs)
+        to_allan, per = best(ours_allan, rec, args.runs)
+        to_terms, _ = best(lambda p: ours_terms(p, rec), per, args.runs)
         if args.cli:
             # Byte-compiled, as a wheel is by pip and as the peer's libraries
             # are: an editable install under PYTHONDONTWRITEBYTECODE would
@@ -169,6 +188,8 @@ def main() -> None:
     print(f"{'imunoise read + analyze (fit, CIs)':38} {t_ours:8.3f} s")
     print(f"{'  imunoise.read':38} {to_read:8.3f} s")
     print(f"{'  analyze (checks, ADEV, fit)':38} {to_an:8.3f} s")
+    print(f"{'    of it: ADEV with intervals, 6 axes':38} {to_allan:8.3f} s")
+    print(f"{'    of it: noise terms, 6 axes':38} {to_terms:8.3f} s")
     print(f"speed-up: {t_peer / t_ours:.1f}x")
     if args.cli:
         print("as fresh processes (interpreter start-up and imports included):")
