@@ -1,7 +1,12 @@
 //! One piece of a text table: its lines, field by field, into the rows of
 //! every column.
 
+// Stage 2's loop and its line are forced inline into each build of
+// `simd` (as calls they would lose its instruction set and its converter).
+#![allow(clippy::inline_always)]
+
 use super::number::{parse_field, parse_number};
+use super::simd;
 use super::{Delimiter, Layout};
 use crate::Error;
 
@@ -15,6 +20,20 @@ const EXCERPT: usize = 80;
 /// The exponent bits of an `f64`: all set in a NaN or an infinity.
 const EXPONENT: u64 = 0x7FF0_0000_0000_0000;
 
+/// Text scanned for separators at a time: its positions stay in L1.
+const WINDOW: usize = 2 << 10;
+
+/// Where a piece's parse stands.
+pub(super) struct Cursor {
+    /// Rows written.
+    pub(super) row: usize,
+    /// The file's line number of the current line.
+    pub(super) line: usize,
+    /// The OR of every value's exponent bits with all of them set: a bit
+    /// on the path of each field, cheaper than a pass over the table after.
+    pub(super) nonfinite: u64,
+}
+
 /// Parse the lines of `piece` (which starts line `line` of the file) into
 /// `cols[j][row]`; the number of rows written (blank lines are skipped) and
 /// whether every value is finite (no NaN, no infinity).
@@ -22,58 +41,193 @@ pub(super) fn parse_piece(
     piece: &[u8],
     layout: &Layout,
     cols: &mut [&mut [f64]],
-    mut line: usize,
+    line: usize,
 ) -> Result<(usize, bool), Error> {
+    let mut at = Cursor {
+        row: 0,
+        line,
+        nonfinite: 0,
+    };
     let mut pos = 0;
-    let mut row = 0;
-    // The OR of every value's exponent bits with all of them set: a bit on
-    // the path of each field, cheaper than a pass over the table after.
-    let mut nonfinite = 0;
-    let blanks = layout.delimiter == Delimiter::Blanks;
-    while pos < piece.len() {
-        let start = pos;
-        if let Delimiter::Byte(d) = layout.delimiter {
-            if let Some(next) =
-                plain_line(piece, pos, d, layout.trailing, cols, row, &mut nonfinite)
-            {
-                pos = next;
-                row += 1;
-                line += 1;
-                continue;
-            }
+    if let Delimiter::Byte(d) = layout.delimiter {
+        if !layout.trailing && d != 0 && d != b'\n' && piece.len() < 1 << 32 {
+            pos = simd::parse_indexed(piece, d, layout, cols, &mut at)?;
         }
-        // Anything else: blank lines, empty and null fields, blanks as
-        // delimiters, and the lines to refuse.
-        let text = skip_blanks(piece, pos);
-        if at_line_end(piece, text) {
-            pos = next_line(piece, text); // a blank line
-            line += 1;
-            continue;
-        }
-        if blanks {
-            pos = text;
-        }
-        for (j, col) in cols.iter_mut().enumerate() {
-            if j > 0 {
-                pos = separator(piece, pos, layout.delimiter)
-                    .ok_or_else(|| field_count(piece, start, line, layout))?;
-            }
-            let (value, used) =
-                field(piece, pos, layout.delimiter).map_err(|text| Error::NotANumber {
-                    line,
-                    column: j,
-                    field: text,
-                })?;
-            col[row] = value;
-            nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
-            pos += used;
-        }
-        pos =
-            line_rest(piece, pos, layout).ok_or_else(|| field_count(piece, start, line, layout))?;
-        row += 1;
-        line += 1;
     }
-    Ok((row, nonfinite == 0))
+    while pos < piece.len() {
+        pos = one_line(piece, pos, layout, cols, &mut at)?;
+    }
+    Ok((at.row, at.nonfinite == 0))
+}
+
+/// The lines of `piece` whose separators stage 1 ([`super::simd`]: `index`
+/// appends the separators of a stretch of text to a buffer) found, window
+/// by window, their fields converted by `convert` (the number that is
+/// exactly `s[start..end]`, or None); where the lines it leaves start (the
+/// last line, when it has no line end). A line that is not `columns`
+/// plain numbers takes [`one_line`].
+#[inline(always)]
+pub(super) fn indexed<I, C>(
+    piece: &[u8],
+    d: u8,
+    layout: &Layout,
+    cols: &mut [&mut [f64]],
+    at: &mut Cursor,
+    index: I,
+    convert: C,
+) -> Result<usize, Error>
+where
+    I: Fn(&[u8], usize, usize, &mut [u32], usize) -> usize,
+    C: Fn(&[u8], usize, usize) -> Option<f64> + Copy,
+{
+    let k = cols.len();
+    let mut seps = vec![0u32; WINDOW + simd::BLOCK + k];
+    let (mut n, mut scanned, mut pos) = (0, 0, 0);
+    while scanned < piece.len() {
+        let to = (scanned + WINDOW).min(piece.len());
+        n = index(piece, scanned, to, &mut seps, n);
+        scanned = to;
+        // seps[c] is the first separator at or after `pos`, the line start.
+        let mut c = skip(&seps[..n], 0, pos);
+        while c + k <= n {
+            if plain_fields(
+                piece,
+                pos,
+                &seps[c..c + k],
+                d,
+                cols,
+                at.row,
+                &mut at.nonfinite,
+                convert,
+            ) {
+                pos = seps[c + k - 1] as usize + 1;
+                c += k;
+                at.row += 1;
+                at.line += 1;
+            } else {
+                pos = one_line(piece, pos, layout, cols, at)?;
+                c = skip(&seps[..n], c, pos);
+            }
+        }
+        // The separators of a line that goes on into the next window.
+        seps.copy_within(c..n, 0);
+        n -= c;
+    }
+    Ok(pos)
+}
+
+/// The first of `seps[c..]` at or after `pos` (or `seps.len()`).
+fn skip(seps: &[u32], mut c: usize, pos: usize) -> usize {
+    while c < seps.len() && (seps[c] as usize) < pos {
+        c += 1;
+    }
+    c
+}
+
+/// The line at `pos` of plain numbers, whose `k` separators (the last its
+/// `\n`) are at `seps`, parsed into row `row`; false if it is anything
+/// else (the general path then rewrites the row). Each field starts after
+/// the separator before it and ends at the next: the processor need not
+/// finish a field to start the next, and the number is converted knowing
+/// its length (`convert`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn plain_fields<C: Fn(&[u8], usize, usize) -> Option<f64>>(
+    s: &[u8],
+    mut pos: usize,
+    seps: &[u32],
+    d: u8,
+    cols: &mut [&mut [f64]],
+    row: usize,
+    nonfinite: &mut u64,
+    convert: C,
+) -> bool {
+    let last = cols.len() - 1;
+    for (j, (col, &e)) in cols.iter_mut().zip(seps).enumerate() {
+        let e = e as usize;
+        let want = if j == last { b'\n' } else { d };
+        if s.get(e) != Some(&want) {
+            return false;
+        }
+        let value = match convert(s, pos, e) {
+            Some(v) => v,
+            None => match other_field(s, pos, e, j == last, nonfinite) {
+                Some(v) => v,
+                None => return false,
+            },
+        };
+        col[row] = value;
+        pos = e + 1;
+    }
+    true
+}
+
+/// A field of [`plain_fields`] that its `convert` does not take (long,
+/// signed with `+`, `inf`, `nan`, before `\r\n`, at the end of a piece):
+/// its value if the word path or the general reader reads all of
+/// `s[pos..e]` (the last field may end at a `\r` before the line end).
+#[cold]
+#[inline(never)]
+fn other_field(s: &[u8], pos: usize, e: usize, last: bool, nonfinite: &mut u64) -> Option<f64> {
+    let (value, end, term, general) = parse_field(s, pos)?;
+    if end != e && !(last && end + 1 == e && term == b'\r') {
+        return None;
+    }
+    if general {
+        *nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
+    }
+    Some(value)
+}
+
+/// One line at `pos`, the general way: the plain path of [`plain_line`]
+/// first, else field by field ([`field`]), a blank line skipped; where the
+/// next line starts.
+fn one_line(
+    piece: &[u8],
+    mut pos: usize,
+    layout: &Layout,
+    cols: &mut [&mut [f64]],
+    at: &mut Cursor,
+) -> Result<usize, Error> {
+    let start = pos;
+    let (row, line) = (at.row, at.line);
+    if let Delimiter::Byte(d) = layout.delimiter {
+        if let Some(next) = plain_line(piece, pos, d, layout.trailing, cols, row, &mut at.nonfinite)
+        {
+            at.row += 1;
+            at.line += 1;
+            return Ok(next);
+        }
+    }
+    // Anything else: blank lines, empty and null fields, blanks as
+    // delimiters, and the lines to refuse.
+    let text = skip_blanks(piece, pos);
+    at.line += 1;
+    if at_line_end(piece, text) {
+        return Ok(next_line(piece, text)); // a blank line
+    }
+    if layout.delimiter == Delimiter::Blanks {
+        pos = text;
+    }
+    for (j, col) in cols.iter_mut().enumerate() {
+        if j > 0 {
+            pos = separator(piece, pos, layout.delimiter)
+                .ok_or_else(|| field_count(piece, start, line, layout))?;
+        }
+        let (value, used) =
+            field(piece, pos, layout.delimiter).map_err(|text| Error::NotANumber {
+                line,
+                column: j,
+                field: text,
+            })?;
+        col[row] = value;
+        at.nonfinite |= u64::from(value.to_bits() & EXPONENT == EXPONENT);
+        pos += used;
+    }
+    let next =
+        line_rest(piece, pos, layout).ok_or_else(|| field_count(piece, start, line, layout))?;
+    at.row += 1;
+    Ok(next)
 }
 
 /// The common line, numbers separated by `d`, parsed straight through;

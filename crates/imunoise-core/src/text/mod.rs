@@ -30,6 +30,7 @@
 
 mod line;
 mod number;
+mod simd;
 
 use crate::Error;
 use rayon::prelude::*;

@@ -130,8 +130,15 @@ fn swar(v: u64) -> u64 {
 /// `(-1)^neg * mant * 10^exp` for `mant <= 2^53` and `|exp| <= 22`: one
 /// correctly rounded operation on two exact operands (Clinger).
 #[inline(always)]
-fn exact(mant: u64, exp: i64, neg: bool) -> f64 {
-    let m = mant as f64;
+pub(super) fn exact(mant: u64, exp: i64, neg: bool) -> f64 {
+    // mant <= 2^53: as a signed integer, one conversion instruction.
+    scale(mant as i64 as f64, exp, neg)
+}
+
+/// [`exact`] of a mantissa already in an `f64` (an integer, at most 2^53,
+/// so exact).
+#[inline(always)]
+pub(super) fn scale(m: f64, exp: i64, neg: bool) -> f64 {
     let v = if exp < 0 {
         m / POW10[(-exp) as usize]
     } else {
@@ -140,6 +147,103 @@ fn exact(mant: u64, exp: i64, neg: bool) -> f64 {
     // The sign as a bit, not a branch: half the numbers of a log are
     // negative, at random, so a branch on it mispredicts every other field.
     f64::from_bits(v.to_bits() | u64::from(neg) << 63)
+}
+
+/// The exponent part `[+-]?d{1,3}` that is exactly `s[i..end]` (the
+/// bytes after the mark `e`), or None (then the general reader decides).
+#[inline(always)]
+pub(super) fn exponent_part(s: &[u8], i: usize, end: usize) -> Option<i64> {
+    let rest = end.checked_sub(i)?;
+    let r = word(s, i)?;
+    let sign = r as u8;
+    let signed = usize::from(sign == b'-' || sign == b'+');
+    let digits = rest.checked_sub(signed)?;
+    let t = (r >> (8 * signed)) ^ ZEROS;
+    if digits == 0 || digits > 3 || leading(t) < digits {
+        return None;
+    }
+    let e = value(t, digits) as i64;
+    Some(if sign == b'-' { -e } else { e })
+}
+
+/// `b` in every byte of a 16-byte value.
+#[inline(always)]
+const fn splat16(b: u8) -> u128 {
+    b as u128 * 0x0101_0101_0101_0101_0101_0101_0101_0101
+}
+
+/// The top bit of every byte of `x` that is 0 (exact: no byte carries
+/// into the next).
+#[inline(always)]
+fn zero_bytes16(x: u128) -> u128 {
+    let low = splat16(0x7F);
+    !(((x & low) + low) | x) & !low
+}
+
+/// The index of the first byte flagged in `m` (top bits only), 16 if none.
+#[inline(always)]
+fn first16(m: u128) -> usize {
+    (m.trailing_zeros() / 8) as usize
+}
+
+/// The low `n` bytes of a 16-byte value all set (`n` from 0 to 16).
+#[inline(always)]
+fn low_bytes16(n: usize) -> u128 {
+    u128::MAX
+        .checked_shl(8 * n as u32)
+        .map_or(u128::MAX, |high| !high)
+}
+
+/// The number that is exactly the field `s[at..end]`, for a field of at
+/// most sixteen bytes after its sign, with at least sixteen bytes of `s`
+/// from there: the common shapes of a log, converted knowing where the
+/// field ends (stage 2 of the parse, after [`super::simd`] found the
+/// separators). None for anything else (then [`parse_field`] decides).
+///
+/// The sixteen bytes after the sign are one `u128`. The exponent mark
+/// (`e`, `E`) and the point are found by a zero-byte test each; the point
+/// is cut out (the bytes above it moved down one); the digits, now one
+/// run of `n` bytes, are shifted to the top of the `u128`, so that its two
+/// halves are two eight-digit numbers (the bytes past the digits are
+/// shifted out), converted by three multiplications each. No step
+/// branches on the number's length or shape, except on whether it has an
+/// exponent part. The value is then [`exact`] (Clinger), as strtod's.
+#[inline(always)]
+pub(super) fn known(s: &[u8], at: usize, end: usize) -> Option<f64> {
+    let neg = *s.get(at)? == b'-';
+    let p = at + usize::from(neg);
+    let len = end.checked_sub(p)?;
+    if len == 0 || len > 16 {
+        return None;
+    }
+    let x = u128::from_le_bytes(s.get(p..p + 16)?.try_into().ok()?);
+    // The mantissa is bytes 0..ep; its point (if any) at dp < ep.
+    let ep = first16(zero_bytes16((x | splat16(0x20)) ^ splat16(b'e'))).min(len);
+    let dp = first16(zero_bytes16(x ^ splat16(b'.'))).min(ep);
+    let point = usize::from(dp < ep);
+    let n = ep - point;
+    let t = x ^ splat16(b'0');
+    let below = low_bytes16(dp);
+    let cut = (t & below) | ((t >> 8) & !below);
+    // Every byte of the run a digit: 0..=9 after the xor, so below 128 and
+    // not reaching the top bit when 128 - 10 is added.
+    let non_digits = (((cut & !splat16(0x80)) + splat16(0x76)) | cut) & splat16(0x80);
+    if n == 0 || non_digits & low_bytes16(n) != 0 {
+        return None;
+    }
+    let run = cut << (8 * (16 - n));
+    let mant = swar(run as u64) * 100_000_000 + swar((run >> 64) as u64);
+    let mut exp = (dp + point) as i64 - ep as i64;
+    if ep < len {
+        exp += exponent_part(s, p + ep + 1, end)?;
+        if !(-22..=22).contains(&exp) {
+            return None;
+        }
+    }
+    if mant > 1 << 53 {
+        return None;
+    }
+    Some(exact(mant, exp, neg))
 }
 
 /// The common shapes, two words at a time (see the module's docs); None

@@ -235,3 +235,194 @@ fn a_plan_parses_into_the_callers_buffer() {
         Err(Error::Shape(_))
     ));
 }
+
+/// A random field as loggers and tools print numbers: C's `%.9g`,
+/// `%.17g` and `%e` shapes, fixed decimals, integers (some with `+`),
+/// long mantissas, tiny and huge exponents, and now and then `nan`,
+/// `inf` or `-Infinity`. `x` is the state of a xorshift generator.
+pub(super) fn random_field(x: &mut u64) -> String {
+    let mut next = || {
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+        *x
+    };
+    let r = next();
+    let unit = f64::from_bits((next() >> 12) | 0x3FF0_0000_0000_0000) - 1.0;
+    let sign = if r & 1 == 0 { -1.0 } else { 1.0 };
+    let power = (r >> 8) % 40;
+    let v = sign * unit * 10f64.powi(power as i32 - 20);
+    // C's exponent: a sign and at least two digits.
+    let c_exp = |text: String| -> String {
+        let (m, e) = text.split_once('e').unwrap_or((&text, "0"));
+        let e: i32 = e.parse().unwrap_or(0);
+        format!("{m}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+    };
+    let g = |digits: usize| -> String {
+        // C's %.{digits}g: exponent form outside 1e-5..1e{digits}, no trailing zeros.
+        let e = if v == 0.0 {
+            0
+        } else {
+            v.abs().log10().floor() as i32
+        };
+        if e < -4 || e >= digits as i32 {
+            let t = format!("{:.*e}", digits - 1, v);
+            let (m, ex) = t.split_once('e').unwrap_or((&t, "0"));
+            let m = if m.contains('.') {
+                m.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                m
+            };
+            c_exp(format!("{m}e{ex}"))
+        } else {
+            let t = format!("{:.*}", (digits as i32 - 1 - e).max(0) as usize, v);
+            if t.contains('.') {
+                t.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                t
+            }
+        }
+    };
+    match (r >> 16) % 12 {
+        0..=3 => g(9),
+        4 => g(17),
+        5 => c_exp(format!("{:.*e}", (r >> 24) as usize % 10, v)),
+        6 => format!("{:.*}", (r >> 24) as usize % 18, v),
+        7 => {
+            let magnitude = next() >> ((r >> 26) % 64);
+            let sign = if sign < 0.0 {
+                "-"
+            } else if r & 2 == 0 {
+                "+"
+            } else {
+                ""
+            };
+            format!("{sign}{magnitude}")
+        }
+        8 => format!("{v}"),
+        9 => {
+            // A long mantissa: up to 30 digits, a point anywhere.
+            let digits: String = (0..=(r >> 24) % 30)
+                .map(|i| char::from(b'0' + ((next() >> i) % 10) as u8))
+                .collect();
+            let at = (r >> 40) as usize % (digits.len() + 1);
+            format!(
+                "{}{}.{}",
+                if sign < 0.0 { "-" } else { "" },
+                &digits[..at],
+                &digits[at..]
+            )
+        }
+        10 => {
+            // Any exponent, written with 1 to 3 digits, `E` or `e`, signed or not.
+            let mark = if r & 8 == 0 { 'e' } else { 'E' };
+            let esign = ["-", "+", ""][(r >> 4) as usize % 3];
+            format!(
+                "{:.*}{mark}{esign}{}",
+                (r >> 24) as usize % 9,
+                sign * unit * 10.0,
+                (r >> 32) % 330
+            )
+        }
+        _ => [
+            "nan",
+            "inf",
+            "-inf",
+            "NaN",
+            "-Infinity",
+            "1e400",
+            "-1e-400",
+            "0",
+            "-0",
+            "-0.0",
+        ][(r >> 24) as usize % 10]
+            .to_string(),
+    }
+}
+
+/// Rust's own parse (correctly rounded, as strtod and Python's `float()`).
+fn strtod(field: &str) -> f64 {
+    field.parse().unwrap_or_else(|_| panic!("{field:?}"))
+}
+
+#[test]
+fn random_fields_of_every_shape_parse_to_strtods_bits() {
+    // Over 2 MiB, so many pieces, windows and lines across their edges; the
+    // last line has no line end and short fields near the end of the text.
+    let mut x = 0x2545_F491_4F6C_DD1D;
+    let (k, rows) = (7, 40_000);
+    let mut text = String::new();
+    let mut want = vec![Vec::new(); k];
+    for _ in 0..rows {
+        let fields: Vec<String> = (0..k).map(|_| random_field(&mut x)).collect();
+        text.push_str(&fields.join(","));
+        text.push('\n');
+        for (w, f) in want.iter_mut().zip(&fields) {
+            w.push(strtod(f));
+        }
+    }
+    text.push_str("1,2,3,4,5,-6,7e-3");
+    for (w, v) in want.iter_mut().zip([1.0, 2.0, 3.0, 4.0, 5.0, -6.0, 7e-3]) {
+        w.push(v);
+    }
+    assert!(text.len() > 2 << 20);
+    let out = parse(text.as_bytes(), &csv(k), 1, true).unwrap();
+    assert_eq!(out.rows, rows + 1);
+    assert!(!out.finite);
+    for (j, w) in want.iter().enumerate() {
+        let got: Vec<u64> = out.column(j).iter().map(|v| v.to_bits()).collect();
+        let w: Vec<u64> = w.iter().map(|v| v.to_bits()).collect();
+        assert_eq!(got, w, "column {j}");
+    }
+}
+
+#[test]
+fn crlf_blank_lines_and_odd_fields_among_plain_lines() {
+    // The fast path's lines broken now and then by every line the general
+    // path takes: `\r\n`, blank lines, spaces, nulls, `+`, too long numbers.
+    let odd = [
+        "1,2,3\r\n",
+        "\n",
+        " 4, 5 ,6\n",
+        "NA,,8\n",
+        "+1,+2.5,-3\n",
+        "1.2345678901234567890,2,3\n",
+        "\r\n",
+    ];
+    let mut text = String::new();
+    let mut want: Vec<[f64; 3]> = Vec::new();
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    for i in 0..60_000 {
+        if i % 97 == 0 {
+            let line = odd[(i / 97) % odd.len()];
+            text.push_str(line);
+            let fields: Vec<&str> = line.trim_end().split(',').map(str::trim).collect();
+            if fields.len() == 3 {
+                let v = |f: &str| {
+                    if f.is_empty() || f == "NA" {
+                        f64::NAN
+                    } else {
+                        strtod(f)
+                    }
+                };
+                want.push([v(fields[0]), v(fields[1]), v(fields[2])]);
+            }
+            continue;
+        }
+        let f: Vec<String> = (0..3).map(|_| random_field(&mut x)).collect();
+        text.push_str(&f.join(","));
+        text.push_str(if i % 5 == 0 { "\r\n" } else { "\n" });
+        want.push([strtod(&f[0]), strtod(&f[1]), strtod(&f[2])]);
+    }
+    let out = parse(text.as_bytes(), &csv(3), 1, true).unwrap();
+    assert_eq!(out.rows, want.len());
+    for j in 0..3 {
+        for (r, w) in want.iter().enumerate() {
+            assert_eq!(
+                out.column(j)[r].to_bits(),
+                w[j].to_bits(),
+                "row {r} column {j}"
+            );
+        }
+    }
+}
