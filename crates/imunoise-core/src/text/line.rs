@@ -142,16 +142,17 @@ fn plain_fields<C: Fn(&[u8], usize, usize) -> Option<f64>>(
     nonfinite: &mut u64,
     convert: C,
 ) -> bool {
-    let last = cols.len() - 1;
-    for (j, (col, &e)) in cols.iter_mut().zip(seps).enumerate() {
+    let Some((last, rest)) = cols.split_last_mut() else {
+        return false;
+    };
+    for (col, &e) in rest.iter_mut().zip(seps) {
         let e = e as usize;
-        let want = if j == last { b'\n' } else { d };
-        if s.get(e) != Some(&want) {
+        if s.get(e) != Some(&d) {
             return false;
         }
         let value = match convert(s, pos, e) {
             Some(v) => v,
-            None => match other_field(s, pos, e, j == last, nonfinite) {
+            None => match other_field(s, pos, e, false, nonfinite) {
                 Some(v) => v,
                 None => return false,
             },
@@ -159,6 +160,20 @@ fn plain_fields<C: Fn(&[u8], usize, usize) -> Option<f64>>(
         col[row] = value;
         pos = e + 1;
     }
+    let Some(&e) = seps.get(rest.len()) else {
+        return false;
+    };
+    let e = e as usize;
+    if s.get(e) != Some(&b'\n') {
+        return false;
+    }
+    last[row] = match convert(s, pos, e) {
+        Some(v) => v,
+        None => match other_field(s, pos, e, true, nonfinite) {
+            Some(v) => v,
+            None => return false,
+        },
+    };
     true
 }
 

@@ -14,6 +14,15 @@
 //! says whether every value is finite ([`Parsed::finite`]), so that a
 //! caller need not make another pass over the table to find out.
 //!
+//! A piece with a one-byte delimiter is parsed in two stages, window by
+//! window (2 KiB of text): stage 1 (`simd`) finds every delimiter and line
+//! end, 64 bytes per mask (AVX2 when the processor has it); stage 2
+//! (`line`) converts each field knowing where it ends, so that the
+//! processor need not finish one field to start the next. A field it does
+//! not take (a long number, `+`, `inf`, the last before `\r\n`) goes to the
+//! word-at-a-time reader; a line that is not all numbers (a null, blanks,
+//! a wrong field count) takes the general path, field by field, as before.
+//!
 //! Quoting is not handled here: a file with quoted fields goes to a general
 //! CSV reader. The layout (delimiter, number of columns, where the data
 //! start) is found by the caller from the file's first lines.

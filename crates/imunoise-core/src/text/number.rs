@@ -20,8 +20,17 @@
 //! field). `0.` and `-0.` skip the cut. Longer numbers, a `+` sign and the
 //! last bytes of a piece take the digit-by-digit [`fast_path`].
 //!
+//! When the field's end is known (stage 2 of the parse, after
+//! `super::simd` found the separators), [`known`] converts it without
+//! looking for its end: the point and the exponent mark are found in one
+//! `u128`, the point cut out, the digits shifted to the top and converted
+//! as two words (the processor without AVX2; with it, the same shapes go
+//! through `simd::known_sse`, which gives the same bits). Both leave every
+//! other field to [`parse_field`].
+//!
 //! On the 1e6-row, 7-column `%.9g` log of `benchmarks/read_small.py`, one
-//! core parses a field in about 13 ns (was 21 ns digit by digit).
+//! core parses a field in about 13 ns this way (was 21 ns digit by digit),
+//! about 9.5 ns with the two stages and the SSE4.1 converter.
 // The helpers of a field are forced inline: as plain `#[inline]` the
 // compiler keeps some of them as calls, and the parse of a 1e6-row log
 // takes a quarter longer (benchmarks/read_small.py).
@@ -195,8 +204,8 @@ fn low_bytes16(n: usize) -> u128 {
 }
 
 /// The number that is exactly the field `s[at..end]`, for a field of at
-/// most sixteen bytes after its sign, with at least sixteen bytes of `s`
-/// from there: the common shapes of a log, converted knowing where the
+/// most sixteen bytes (its sign included), with at least sixteen bytes of
+/// `s` after the sign: the common shapes of a log, converted knowing where the
 /// field ends (stage 2 of the parse, after [`super::simd`] found the
 /// separators). None for anything else (then [`parse_field`] decides).
 ///
@@ -213,7 +222,7 @@ pub(super) fn known(s: &[u8], at: usize, end: usize) -> Option<f64> {
     let neg = *s.get(at)? == b'-';
     let p = at + usize::from(neg);
     let len = end.checked_sub(p)?;
-    if len == 0 || len > 16 {
+    if len == 0 || end - at > 16 {
         return None;
     }
     let x = u128::from_le_bytes(s.get(p..p + 16)?.try_into().ok()?);

@@ -1,27 +1,29 @@
-//! Stage 1 of the parse: where the separators are, 64 bytes at a time.
+//! The parse of a piece on the best instruction set: stage 1, where the
+//! separators are, 64 bytes at a time, and stage 2's field converter.
 //!
 //! A table's lines are fields separated by one byte `d` and ended by
 //! `\n`. Reading a field to find where the next one starts makes every
-//! field wait for the one before it (load, find the end, load again: a
-//! chain of dependent steps the processor cannot overlap). Here the
-//! positions of every `d` and `\n` of a window of text are found first,
-//! as in the first stage of simdjson: each 64-byte block becomes a 64-bit
-//! mask (bit `i` set when byte `i` is `d` or `\n`), and the set bits of
-//! the mask become positions (`trailing_zeros`, then clear the lowest bit)
-//! written eight at a time whatever their number, so that no branch
-//! depends on how many a block holds. The parser of the fields (stage 2,
-//! `line.rs`) then knows where each field starts before it reads the one
-//! before, and the processor works on several fields at once.
+//! field wait for the one before it. Here the positions of every `d` and
+//! `\n` of a window of text are found first, as in the first stage of
+//! simdjson: each 64-byte block becomes a 64-bit mask (bit `i` set when
+//! byte `i` is `d` or `\n`), and the set bits of the mask become positions
+//! (`trailing_zeros`, then clear the lowest bit) written eight at a time
+//! whatever their number, so that no branch depends on how many a block
+//! holds. The parser of the fields (stage 2, `line.rs`) then knows where
+//! each field starts and ends before it reads it, and converts it knowing
+//! its length ([`known_sse`], or `number::known` without AVX2).
 //!
-//! The mask is computed with AVX2 (two 32-byte compares per delimiter and
+//! The mask is computed with AVX2 (two 32-byte compares per separator and
 //! a `movemask`) when the processor has it, else a word at a time (SWAR:
 //! an exact zero-byte test per word, its top bits gathered by one
-//! multiplication). Both give the same bits, so the same positions: a
-//! test checks it.
+//! multiplication). The AVX2 build also prefetches the text two windows
+//! ahead, so that stage 2 works on one window while the next arrives.
+//! Both builds give the same positions and the same values (exact, as
+//! strtod's): tests check it.
 //!
-//! This module holds the text parser's only `unsafe`: the two unaligned
-//! 32-byte loads of a block, and the call of the AVX2 build after the
-//! run-time check that the processor has AVX2 (as in `allan::simd`).
+//! This module holds the text parser's only `unsafe`: the unaligned vector
+//! loads (a block, a field, a shuffle from [`CONTROL`]) and the call of the AVX2 build after the run-time check that the
+//! processor has AVX2, BMI1, POPCNT and FMA (as in `allan::simd`).
 #![allow(unsafe_code)]
 // The mask and the flattening are forced inline into each build: as calls
 // they would lose the build's instruction set.
@@ -36,6 +38,10 @@ use crate::Error;
 
 /// Bytes of one block: one bit of a `u64` mask each.
 pub(super) const BLOCK: usize = 64;
+
+/// How far ahead of stage 1 the AVX2 build prefetches the text, bytes:
+/// two windows of `line.rs`.
+const AHEAD: usize = 4 << 10;
 
 /// `b` in every byte of a word.
 #[inline(always)]
@@ -81,8 +87,12 @@ fn mask_scalar(block: &[u8; BLOCK], d: u8) -> u64 {
 fn mask_avx2(block: &[u8; BLOCK], d: u8) -> u64 {
     use std::arch::x86_64::{
         __m256i, _mm256_cmpeq_epi8, _mm256_loadu_si256, _mm256_movemask_epi8, _mm256_or_si256,
-        _mm256_set1_epi8,
+        _mm256_set1_epi8, _mm_prefetch, _MM_HINT_T0,
     };
+    // The text stage 1 reads next: stage 2 then works on this window while
+    // the memory fetches the next (a hint, which never faults).
+    let ahead = block.as_ptr().wrapping_add(AHEAD).cast::<i8>();
+    _mm_prefetch::<_MM_HINT_T0>(ahead);
     let p = block.as_ptr().cast::<__m256i>();
     // SAFETY: `block` is 64 readable bytes, the two loads read bytes 0..32
     // and 32..64 of it, and `loadu` needs no alignment.
@@ -116,7 +126,8 @@ fn flatten(out: &mut [u32], n: usize, base: u32, mut m: u64) -> usize {
     }
 }
 
-/// The body of [`index`], with the block mask `mask`.
+/// The body of [`index`], with the block mask `mask` (which may also
+/// prefetch the text ahead).
 #[inline(always)]
 fn index_body<M: Fn(&[u8; BLOCK]) -> u64>(
     s: &[u8],
@@ -143,34 +154,38 @@ fn index_body<M: Fn(&[u8; BLOCK]) -> u64>(
     n
 }
 
-/// The shuffles of [`known_sse`], `CONTROL[n * 17 + dp]` for `n` digits
-/// (1 to 16) whose point is at `dp` (0 to 16; `dp >= n` for none): byte
-/// `i` takes text byte `k + 1` past the point, `k` before it, for
+/// The shuffles of [`known_sse`], `CONTROL[neg << 10 | n << 5 | dp]` for
+/// `n` digits (1 to 16) after a sign (`neg`, 0 or 1 byte) whose point is
+/// at `dp` (0 to 16; `dp >= neg + n` for none): byte `i` takes text byte
+/// `t = neg + k` before the point and `t + 1` from it on, for
 /// `k = i + n - 16`, and is zero (top bit set) for `k < 0`, so that the
-/// digits end at the top byte with the point cut out.
-static CONTROL: [[u8; 16]; 17 * 17] = {
-    let mut table = [[0x80; 16]; 17 * 17];
-    let mut n = 1;
-    while n <= 16 {
-        let mut dp = 0;
-        while dp <= 16 {
-            let mut i = 0;
-            while i < 16 {
-                if i + n >= 16 {
-                    let k = i + n - 16;
-                    table[n * 17 + dp][i] = (k + (k >= dp) as usize) as u8;
+/// digits end at the top byte with the sign and the point cut out.
+static CONTROL: [[u8; 16]; 1 << 11] = {
+    let mut table = [[0x80; 16]; 1 << 11];
+    let mut neg = 0;
+    while neg <= 1 {
+        let mut n = 1;
+        while n <= 16 {
+            let mut dp = 0;
+            while dp <= 16 {
+                let mut i = 16 - n;
+                while i < 16 {
+                    let t = neg + i + n - 16;
+                    // (Shapes that cannot occur, n + neg > 16, wrap harmlessly.)
+                    table[neg << 10 | n << 5 | dp][i] = ((t + (t >= dp) as usize) & 15) as u8;
+                    i += 1;
                 }
-                i += 1;
+                dp += 1;
             }
-            dp += 1;
+            n += 1;
         }
-        n += 1;
+        neg += 1;
     }
     table
 };
 
 /// The number that is exactly the field `s[at..end]` (at most sixteen
-/// bytes after its sign, sixteen bytes of `s` readable from there), with
+/// bytes, its sign included; sixteen bytes of `s` readable from `at`), with
 /// SSE4.1 (SSSE3's byte shuffle, SSE4.1's pack): the same values as
 /// [`number::known`], in fewer instructions. The field's bytes are
 /// compared for the point, the exponent mark and digits at once, the
@@ -189,13 +204,11 @@ fn known_sse(s: &[u8], at: usize, end: usize) -> Option<f64> {
         _mm_set1_epi16, _mm_set1_epi32, _mm_set1_epi8, _mm_shuffle_epi8, _mm_sub_epi8,
         _mm_unpackhi_pd,
     };
-    let neg = *s.get(at)? == b'-';
-    let p = at + usize::from(neg);
-    let len = end.checked_sub(p)?;
+    let len = end.checked_sub(at)?;
     if len == 0 || len > 16 {
         return None;
     }
-    let bytes: &[u8; 16] = s.get(p..p + 16)?.try_into().ok()?;
+    let bytes: &[u8; 16] = s.get(at..at + 16)?.try_into().ok()?;
     // SAFETY: `bytes` is 16 readable bytes; `loadu` needs no alignment.
     let v = unsafe { _mm_loadu_si128(bytes.as_ptr().cast::<__m128i>()) };
     let mask = |m: __m128i| _mm_movemask_epi8(m) as u32;
@@ -206,15 +219,18 @@ fn known_sse(s: &[u8], at: usize, end: usize) -> Option<f64> {
         _mm_or_si128(v, _mm_set1_epi8(0x20)),
         _mm_set1_epi8(b'e' as i8),
     ));
+    let minus = mask(_mm_cmpeq_epi8(v, _mm_set1_epi8(b'-' as i8))) & 1;
+    let neg = minus as usize;
     let ep = (marks | 1 << len).trailing_zeros() as usize;
     let dp = (points | 1 << 16).trailing_zeros() as usize;
     let point = usize::from(dp < ep);
-    let n = ep - point;
-    let run = ((1u32 << ep) - 1) & !(1 << dp);
-    if n == 0 || run & !digits != 0 {
+    let n = ep.wrapping_sub(point + neg);
+    let run = ((1u32 << ep) - 1) & !(1 << dp) & !minus;
+    if n == 0 || n > 16 || run & !digits != 0 {
         return None;
     }
-    let control = &CONTROL[n * 17 + dp];
+    // neg <= 1, n <= 16 and dp <= 16: the mask only spares a bounds check.
+    let control = &CONTROL[(neg << 10 | n << 5 | dp) & 0x7FF];
     // SAFETY: `control` is 16 readable bytes; `loadu` needs no alignment.
     let control = unsafe { _mm_loadu_si128(control.as_ptr().cast::<__m128i>()) };
     let top = _mm_shuffle_epi8(d, control);
@@ -229,7 +245,7 @@ fn known_sse(s: &[u8], at: usize, end: usize) -> Option<f64> {
     let mant = high.mul_add(1e8, low);
     let mut exp = (dp.min(ep) + point) as i64 - ep as i64;
     if ep < len {
-        exp += number::exponent_part(s, p + ep + 1, end)?;
+        exp += number::exponent_part(s, at + ep + 1, end)?;
         if !(-22..=22).contains(&exp) {
             return None;
         }
@@ -239,7 +255,7 @@ fn known_sse(s: &[u8], at: usize, end: usize) -> Option<f64> {
     if mant >= 9_007_199_254_740_992.0 {
         return None;
     }
-    Some(number::scale(mant, exp, neg))
+    Some(number::scale(mant, exp, minus != 0))
 }
 
 #[cfg(target_arch = "x86_64")]
