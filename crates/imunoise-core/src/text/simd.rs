@@ -255,7 +255,10 @@ fn known_sse(s: &[u8], at: usize, end: usize) -> Option<f64> {
     if mant >= 9_007_199_254_740_992.0 {
         return None;
     }
-    Some(number::scale(mant, exp, minus != 0))
+    // The sign before the scaling, off the path after the division: a
+    // correctly rounded product or quotient is symmetric in the sign.
+    let signed = f64::from_bits(mant.to_bits() | u64::from(minus) << 63);
+    Some(number::scale(signed, exp, false))
 }
 
 #[cfg(target_arch = "x86_64")]
