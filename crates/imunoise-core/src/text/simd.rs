@@ -160,6 +160,7 @@ fn index_body<M: Fn(&[u8; BLOCK]) -> u64>(
 /// `t = neg + k` before the point and `t + 1` from it on, for
 /// `k = i + n - 16`, and is zero (top bit set) for `k < 0`, so that the
 /// digits end at the top byte with the sign and the point cut out.
+#[cfg(target_arch = "x86_64")]
 static CONTROL: [[u8; 16]; 1 << 11] = {
     let mut table = [[0x80; 16]; 1 << 11];
     let mut neg = 0;
@@ -193,7 +194,8 @@ static CONTROL: [[u8; 16]; 1 << 11] = {
 /// point and moves the `n` digits to the top of the sixteen bytes (control
 /// byte `i` takes digit `k = i + n - 16` of the text, `k + 1` past the
 /// point, nothing for `k < 0`); two multiply-adds, a pack and a multiply-add
-/// join them into two eight-digit numbers. Then [`number::exact`].
+/// join them into two eight-digit numbers, and one fused multiply-add the
+/// two. Then [`number::scale`] (Clinger), the sign set before it.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
