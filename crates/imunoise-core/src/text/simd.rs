@@ -190,10 +190,9 @@ static CONTROL: [[u8; 16]; 1 << 11] = {
 /// SSE4.1 (SSSE3's byte shuffle, SSE4.1's pack): the same values as
 /// [`number::known`], in fewer instructions. The field's bytes are
 /// compared for the point, the exponent mark and digits at once, the
-/// comparisons gathered to 16-bit masks; one shuffle both cuts out the
-/// point and moves the `n` digits to the top of the sixteen bytes (control
-/// byte `i` takes digit `k = i + n - 16` of the text, `k + 1` past the
-/// point, nothing for `k < 0`); two multiply-adds, a pack and a multiply-add
+/// comparisons gathered to 16-bit masks; one shuffle (from [`CONTROL`])
+/// cuts out the sign and the point and moves the `n` digits to the top of
+/// the sixteen bytes; two multiply-adds, a pack and a multiply-add
 /// join them into two eight-digit numbers, and one fused multiply-add the
 /// two. Then [`number::scale`] (Clinger), the sign set before it.
 #[cfg(target_arch = "x86_64")]
