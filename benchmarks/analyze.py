@@ -6,10 +6,12 @@ peer pipeline does what people do today: pandas.read_csv, then allantools
 oadev per channel at log-spaced taus, then the IEEE 952 slope reading (N at
 1 s from the -1/2 line, B as the minimum over 0.664). imunoise does more
 (intervals at every tau, the constrained ML fit with bootstrap intervals,
-the static check). Both are timed in this process, best of several runs,
-and the figures and the ratio printed, with each side's split (reading,
-analysis). ``--cli`` also times both as a fresh process each, start-up and
-imports included: ``imunoise analyze FILE --json OUT`` (byte-compiled
+the static check). Both are timed in this process, in turn (peer, ours,
+peer, ours, ...: a slow spell of the machine weighs on both), best of
+several runs, and the figures and the ratio printed, with the spread of
+the run-by-run ratios and each side's split (reading, analysis).
+``--cli`` also times both as a fresh process each, start-up and imports
+included: ``imunoise analyze FILE --json OUT`` (byte-compiled
 first, as pip compiles a wheel) against this script running the peer
 pipeline. Not a test.
 
@@ -143,6 +145,23 @@ def best(fn, arg, runs: int) -> tuple[float, object]:
     return min(times), out
 
 
+def in_turn(fa, fb, arg, runs: int) -> tuple[list[float], object, list[float], object]:
+    """Times of ``fa(arg)`` and ``fb(arg)`` run in turn (a, b, a, b, ...).
+
+    A slow spell of the machine then weighs on both sides alike; the lists
+    are in run order, so ``tb[i] / ta[i]`` is the ratio of one pair.
+    """
+    ta, tb, oa, ob = [], [], None, None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        oa = fa(arg)
+        ta.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        ob = fb(arg)
+        tb.append(time.perf_counter() - t0)
+    return ta, oa, tb, ob
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
@@ -157,8 +176,10 @@ def main() -> None:
         path = Path(d) / "imu.csv"
         make_log(path)
         mb = path.stat().st_size / 1e6
-        t_peer, r_peer = best(peer, path, args.runs)
-        t_ours, r_ours = best(ours, path, args.runs)
+        ours(path)  # warm: the file in the page cache, the imports done
+        peer_times, r_peer, ours_times, r_ours = in_turn(peer, ours, path, args.runs)
+        t_peer, t_ours = min(peer_times), min(ours_times)
+        pairs = sorted(p / o for p, o in zip(peer_times, ours_times, strict=True))
         # The splits: each step alone, best of the runs.
         tp_read, df = best(peer_read, path, args.runs)
         tp_an, _ = best(peer_analyze, df, args.runs)
@@ -190,7 +211,10 @@ def main() -> None:
     print(f"{'  analyze (checks, ADEV, fit)':38} {to_an:8.3f} s")
     print(f"{'    of it: ADEV with intervals, 6 axes':38} {to_allan:8.3f} s")
     print(f"{'    of it: noise terms, 6 axes':38} {to_terms:8.3f} s")
-    print(f"speed-up: {t_peer / t_ours:.1f}x")
+    print(
+        f"speed-up: {t_peer / t_ours:.1f}x (best against best; run by run, in turn: "
+        f"{pairs[0]:.1f}x to {pairs[-1]:.1f}x, median {pairs[len(pairs) // 2]:.1f}x)"
+    )
     if args.cli:
         print("as fresh processes (interpreter start-up and imports included):")
         print(f"{'  python peer script':38} {c_peer:8.3f} s")
