@@ -7,7 +7,8 @@ oadev per channel at log-spaced taus, then the IEEE 952 slope reading (N at
 1 s from the -1/2 line, B as the minimum over 0.664). imunoise does more
 (intervals at every tau, the constrained ML fit with bootstrap intervals,
 the static check). Both are timed in this process, in turn (peer, ours,
-peer, ours, ...: a slow spell of the machine weighs on both), best of
+peer, ours, ...: a slow spell of the machine weighs on both), each run
+from a warm page cache (the file read once, untimed, before it), best of
 several runs, and the figures and the ratio printed, with the spread of
 the run-by-run ratios and each side's split (reading, analysis).
 ``--cli`` also times both as a fresh process each, start-up and imports
@@ -136,9 +137,21 @@ def process(cmd: list[str], runs: int) -> float:
     return min(times)
 
 
+def warm(arg: object) -> None:
+    """Read the log once, untimed, when ``arg`` is its path: each timed run
+    starts from the page cache. (This machine pages out memory left idle
+    for about a second, DAMON's proactive reclaim; a file last read before
+    the other side's 1.5 s run came back from disk in part.)"""
+    if isinstance(arg, Path):
+        with arg.open("rb") as f:
+            while f.read(1 << 24):
+                pass
+
+
 def best(fn, arg, runs: int) -> tuple[float, object]:
     times, out = [], None
     for _ in range(runs):
+        warm(arg)
         t0 = time.perf_counter()
         out = fn(arg)
         times.append(time.perf_counter() - t0)
@@ -153,9 +166,11 @@ def in_turn(fa, fb, arg, runs: int) -> tuple[list[float], object, list[float], o
     """
     ta, tb, oa, ob = [], [], None, None
     for _ in range(runs):
+        warm(arg)
         t0 = time.perf_counter()
         oa = fa(arg)
         ta.append(time.perf_counter() - t0)
+        warm(arg)
         t0 = time.perf_counter()
         ob = fb(arg)
         tb.append(time.perf_counter() - t0)

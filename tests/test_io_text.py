@@ -338,3 +338,39 @@ def test_a_rate_given_far_from_the_stamps_is_warned_with_theirs(tmp_path: Path) 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert imunoise.read(f, gyro_units="rad/s", rate=101.0).rate == 101.0  # within 5 %
+
+
+def test_the_table_is_allocated_without_huge_pages_and_the_advice_restored(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # numpy's huge-page advice is off while the parser's table is
+    # allocated, and back to what it was after, also when parsing fails.
+    import importlib
+
+    text = importlib.import_module("imunoise.io.text")
+    toggle = text._madvise_toggle()
+    if toggle is None:
+        pytest.skip("this numpy has no huge-page switch")
+    seen = []
+    real = text._core.parse_text
+
+    def spy(*args: object, **kwargs: object) -> object:
+        seen.append(toggle(False))  # noqa: FBT003 (numpy's positional flag)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(text._core, "parse_text", spy)
+    good = tmp_path / "log.csv"
+    good.write_text("t,v\n" + "".join(f"{i / 100},{i}\n" for i in range(300)))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,v\n0,1\n0.01,x,3\n")
+    before = toggle(True)  # noqa: FBT003
+    try:
+        for state in (True, False):
+            toggle(state)
+            assert imunoise.read(good).values.shape == (300, 1)
+            with pytest.raises(imunoise.InputError, match="line 3"):
+                imunoise.read(bad)
+            assert toggle(state) is state  # restored
+    finally:
+        toggle(before)
+    assert seen == [False, False, False, False]

@@ -31,6 +31,7 @@ faster (``benchmarks/read.py``, ``benchmarks/read_small.py``).
 
 from __future__ import annotations
 
+import contextlib
 import io
 import re
 from typing import TYPE_CHECKING, Any
@@ -43,7 +44,7 @@ from imunoise.io._common import Chunked, Table, recognise_time
 from imunoise.units import parse_unit
 
 if TYPE_CHECKING:
-    from collections.abc import Iterator
+    from collections.abc import Callable, Iterator
     from pathlib import Path
 
     import pyarrow as pa
@@ -290,6 +291,36 @@ def _parse_error(path: Path, layout: dict[str, Any], col_names: list[str], e: An
     )
 
 
+def _madvise_toggle() -> Callable[[bool], bool] | None:
+    """The switch of numpy's huge-page advice for large arrays (private API; None if absent)."""
+    core = getattr(np, "_core", None) or getattr(np, "core", None)
+    return getattr(getattr(core, "multiarray", None), "_set_madvise_hugepage", None)
+
+
+@contextlib.contextmanager
+def _small_pages() -> Iterator[None]:
+    """The parser's output table allocated in ordinary pages.
+
+    numpy advises the kernel to back every large array with 2 MiB pages.
+    On a virtual machine that hands freed memory back to its host (free
+    page reporting), a fresh 2 MiB page is then often one the host must
+    supply again: the 56 MB table of a 96 MB log took 100-200 ms instead
+    of 55-65 ms to fill in half the reads that followed other work, with
+    no gain on the others. The advice is switched off while the table is
+    allocated (it is process-wide, so another thread's array made in that
+    moment gets ordinary pages too, which only costs it a little speed).
+    """
+    toggle = _madvise_toggle()
+    if toggle is None:
+        yield
+        return
+    before = toggle(False)  # noqa: FBT003 (numpy's positional flag)
+    try:
+        yield
+    finally:
+        toggle(before)
+
+
 def _native(
     path: Path, layout: dict[str, Any], col_names: list[str]
 ) -> tuple[np.ndarray[Any, Any], bool]:
@@ -300,12 +331,13 @@ def _native(
     """
     data = np.memmap(path, dtype=np.uint8, mode="r")
     try:
-        out, rows, _, _, finite = _core.parse_text(
-            data[layout["offset"] :],
-            len(col_names),
-            _delimiter(layout),
-            first_line=layout["skip"] + 1,
-        )
+        with _small_pages():
+            out, rows, _, _, finite = _core.parse_text(
+                data[layout["offset"] :],
+                len(col_names),
+                _delimiter(layout),
+                first_line=layout["skip"] + 1,
+            )
     except TextParseError as e:
         raise _parse_error(path, layout, col_names, e) from None
     finally:
@@ -373,9 +405,10 @@ def _native_blocks(
             if have == 0:
                 return
             try:
-                out, rows, used, lines, _ = _core.parse_text(
-                    buf[:have], len(col_names), delim, first_line=line, whole=eof
-                )
+                with _small_pages():
+                    out, rows, used, lines, _ = _core.parse_text(
+                        buf[:have], len(col_names), delim, first_line=line, whole=eof
+                    )
             except TextParseError as e:
                 raise _parse_error(path, layout, col_names, e) from None
             if used == 0 and not eof:  # a line longer than the buffer
