@@ -304,11 +304,12 @@ def _small_pages() -> Iterator[None]:
     numpy advises the kernel to back every large array with 2 MiB pages.
     On a virtual machine that hands freed memory back to its host (free
     page reporting), a fresh 2 MiB page is then often one the host must
-    supply again: the 56 MB table of a 96 MB log took 100-200 ms instead
-    of 55-65 ms to fill in half the reads that followed other work, with
-    no gain on the others. The advice is switched off while the table is
-    allocated (it is process-wide, so another thread's array made in that
-    moment gets ordinary pages too, which only costs it a little speed).
+    supply again: reading a 96 MB log (its table 56 MB) took 100-700 ms
+    instead of 55-70 ms in half the reads that followed other work, and
+    saved about 5 ms on the others. The advice is switched off while the
+    table is allocated (it is process-wide, so another thread's array
+    made in that moment gets ordinary pages too, which only costs it a
+    little speed).
     """
     toggle = _madvise_toggle()
     if toggle is None:
