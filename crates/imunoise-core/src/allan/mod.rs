@@ -203,7 +203,7 @@ pub fn analyze(
     ms: &[usize],
     opts: &Options,
 ) -> Result<Vec<Point>, Error> {
-    analyze_in(data, ms, opts, &mut Vec::new())
+    with_phase_buffer(|buf| analyze_in(data, ms, opts, buf))
 }
 
 /// [`analyze`] with `buf` for the phase of rate input (reused from channel
@@ -243,11 +243,75 @@ pub fn analyze_columns(
     let cols: Vec<ArrayView1<'_, f64>> = data.axis_iter(Axis(1)).collect();
     cols.into_par_iter()
         .enumerate()
-        .map_init(Vec::new, |buf, (c, col)| {
-            analyze_in(col, ms, opts, buf).map_err(|e| Error::InChannel {
+        .map(|(c, col)| {
+            with_phase_buffer(|buf| analyze_in(col, ms, opts, buf)).map_err(|e| Error::InChannel {
                 channel: c,
                 source: Box::new(e),
             })
         })
         .collect()
+}
+
+/// Largest phase buffer a thread keeps between calls, bytes: a log of up
+/// to 8e6 samples a channel reuses its memory from call to call.
+const KEEP_PHASE: usize = 64 << 20;
+
+std::thread_local! {
+    /// Each thread's phase buffer, kept for the next channel and call.
+    static PHASE: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `f` with this thread's phase buffer: memory already mapped and written
+/// (fresh memory costs a page fault every 4 KiB, and on a virtual machine
+/// often the host's work too). A thread that is inside `f` already (rayon
+/// runs another channel on a thread waiting in a nested parallel loop)
+/// gets a fresh buffer instead; one above [`KEEP_PHASE`] is let go after.
+fn with_phase_buffer<T>(f: impl FnOnce(&mut Vec<f64>) -> T) -> T {
+    PHASE.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut buf) => {
+            let out = f(&mut buf);
+            if buf.capacity() * std::mem::size_of::<f64>() > KEEP_PHASE {
+                *buf = Vec::new();
+            }
+            out
+        }
+        Err(_) => f(&mut Vec::new()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array2;
+
+    #[test]
+    fn kept_phase_buffers_give_the_fresh_results() {
+        // Calls of several lengths in a row, on the rayon pool (each
+        // thread's kept buffer grows, shrinks and is reused) and on this
+        // thread: every result equals that of a fresh buffer, bit for bit.
+        let opts = Options {
+            kind: Kind::Overlapping,
+            input: Input::Rate,
+            rate: 100.0,
+            noise: NoiseChoice::Auto,
+            edf: true,
+        };
+        let ms = [1, 2, 4, 10, 100];
+        for (n, seed) in [
+            (40_000, 0.37),
+            (9_000, 0.11),
+            (40_000, 0.73),
+            (40_000, 0.29),
+        ] {
+            let data = Array2::from_shape_fn((n, 3), |(i, j)| {
+                (i as f64 * seed + j as f64).sin() + 0.01 * (i % 7) as f64
+            });
+            let all = analyze_columns(data.view(), &ms, &opts).unwrap();
+            for (j, got) in all.iter().enumerate() {
+                let want = analyze_in(data.column(j), &ms, &opts, &mut Vec::new()).unwrap();
+                assert_eq!(*got, want, "n {n} channel {j}");
+                assert_eq!(analyze(data.column(j), &ms, &opts).unwrap(), want);
+            }
+        }
+    }
 }
