@@ -119,8 +119,9 @@ def ours_terms(per: object, rec: object) -> object:
 
     chans = rec.channels  # type: ignore[attr-defined]
     means = np.zeros(len(chans))
-    kinds = [c.kind for c in chans]
-    return identified(per, means, list(rec.names), kinds, kinds, method="fit", ci=0.683, seed=0)  # type: ignore[arg-type, attr-defined]
+    kinds, units = [c.kind for c in chans], [c.unit for c in chans]
+    names = list(rec.names)  # type: ignore[attr-defined]
+    return identified(per, means, names, kinds, units, method="fit", ci=0.683, seed=0)  # type: ignore[arg-type]
 
 
 def ours(path: Path) -> dict[str, tuple[float, float]]:

@@ -349,8 +349,8 @@ def test_the_table_is_allocated_without_huge_pages_and_the_advice_restored(
 
     text = importlib.import_module("imunoise.io.text")
     toggle = text._madvise_toggle()
-    if toggle is None:
-        pytest.skip("this numpy has no huge-page switch")
+    # Every numpy the project takes (>= 1.26) has the switch.
+    assert toggle is not None
     seen = []
     real = text._core.parse_text
 
